@@ -1,0 +1,28 @@
+/*
+ * internal.h - what the library's modules share and do not export.
+ */
+#ifndef ZMP_INTERNAL_H
+#define ZMP_INTERNAL_H
+
+#include "linalg.h"
+
+/* Strict C11 has no M_PI. */
+#define ZMP_PI 3.14159265358979323846
+
+/* Preview rows (Eq. 25) from already computed A_p, B_p. */
+int zmp_preview_rows_from(const zmp_model *m,
+                          const double Ap[ZMP_NX_MAX][ZMP_NX_MAX],
+                          const double Bp[ZMP_NX_MAX][ZMP_NU], zmp_rows *out);
+
+/* Hermite basis at s in [0, 1] of a cell of width du: weights of the left
+ * value, left slope, right value, right slope. */
+static inline void zmp_hermite(double s, double du, double w[4])
+{
+    const double s2 = s * s, s3 = s2 * s;
+    w[0] = 2.0 * s3 - 3.0 * s2 + 1.0;
+    w[1] = (s3 - 2.0 * s2 + s) * du;
+    w[2] = -2.0 * s3 + 3.0 * s2;
+    w[3] = (s3 - s2) * du;
+}
+
+#endif

@@ -1,0 +1,32 @@
+# libzmp: static and shared library.
+LIB_SRC := $(wildcard lib/*.c)
+LIB_OBJ := $(patsubst %.c,$(O)/obj/%.o,$(LIB_SRC))
+LIBZMP_A  := $(O)/lib/libzmp.a
+LIBZMP_SO := $(O)/lib/libzmp.so
+LIB_LIBS  := $(INIH_LIBS) -lm
+
+BUILD_TARGETS += $(LIBZMP_A) $(LIBZMP_SO) $(O)/lib/pkgconfig/zmp.pc
+INSTALL_TARGETS += install-lib
+
+$(LIBZMP_A): $(LIB_OBJ)
+	@mkdir -p $(@D)
+	rm -f $@
+	$(AR) rcs $@ $^
+
+$(LIBZMP_SO): $(LIB_OBJ)
+	@mkdir -p $(@D)
+	$(CC) -shared -Wl,-soname,libzmp.so.0 $(ALL_LDFLAGS) -o $@ $^ $(LIB_LIBS)
+
+$(O)/lib/pkgconfig/zmp.pc: lib/zmp.pc.in Makefile
+	@mkdir -p $(@D)
+	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(shell sed -n 's/^#define ZMP_VERSION "\(.*\)"/\1/p' lib/zmp.h)|g' $< > $@
+
+.PHONY: install-lib
+install-lib: $(LIBZMP_A) $(LIBZMP_SO) $(O)/lib/pkgconfig/zmp.pc
+	install -d $(DESTDIR)$(PREFIX)/lib/pkgconfig $(DESTDIR)$(PREFIX)/include/zmp $(DESTDIR)$(PREFIX)/share/zmp/vehicles
+	install -m 644 $(LIBZMP_A) $(DESTDIR)$(PREFIX)/lib/
+	install -m 755 $(LIBZMP_SO) $(DESTDIR)$(PREFIX)/lib/libzmp.so.0
+	ln -sf libzmp.so.0 $(DESTDIR)$(PREFIX)/lib/libzmp.so
+	install -m 644 lib/zmp.h lib/zmp_analysis.h $(DESTDIR)$(PREFIX)/include/zmp/
+	install -m 644 $(O)/lib/pkgconfig/zmp.pc $(DESTDIR)$(PREFIX)/lib/pkgconfig/
+	install -m 644 vehicles/*.ini $(DESTDIR)$(PREFIX)/share/zmp/vehicles/

@@ -1,0 +1,225 @@
+/*
+ * model.c - the linear vehicle models at one longitudinal speed:
+ * the 3-DOF roll model of Eqs. (3)-(11), its tire-lag variant and the 2-DOF
+ * rigid (bicycle) model, each with its linear yZMP output.
+ */
+#include "internal.h"
+
+#include <math.h>
+#include <string.h>
+
+/* Interior (mechanical) equations M qdot + N q = F u, q = [V r phidot phi]
+ * (+ [Fyf Fyr] with lag, which enter N), solved for qdot. */
+static int interior(const zmp_vehicle *v, zmp_model_kind kind, double U,
+                    double Ai[4][6], double Bi[4][2])
+{
+    const double m = v->m, ms = v->m_s, a = v->a, b = v->b, h = v->h_sr;
+    const double Cf = v->c_f, Cr = v->c_r, g = v->g;
+    const int lag = kind == ZMP_MODEL_ROLL_LAG;
+    const int rigid = kind == ZMP_MODEL_RIGID;
+    const int nq = lag ? 6 : 4;
+
+    double M[4 * 4] = { 0 }, N[4 * 6] = { 0 }, F[4 * 2] = { 0 };
+    /* Eq. (5) */
+    M[0 * 4 + 0] = m;
+    M[0 * 4 + 2] = rigid ? 0.0 : ms * h;
+    M[1 * 4 + 0] = rigid ? 0.0 : ms * h;
+    M[1 * 4 + 1] = rigid ? 0.0 : -v->i_xz;
+    M[1 * 4 + 2] = rigid ? 1.0 : v->i_xx + ms * h * h;
+    M[2 * 4 + 1] = v->i_zz;
+    M[2 * 4 + 2] = rigid ? 0.0 : -v->i_xz;
+    M[3 * 4 + 3] = 1.0;
+
+    /* Eq. (6); with lag the tire forces are states and replace the
+     * slip-angle terms. */
+    if (lag) {
+        N[0 * 6 + 1] = m * U;
+        N[0 * 6 + 4] = -1.0;
+        N[0 * 6 + 5] = -1.0;
+        N[2 * 6 + 4] = -a;
+        N[2 * 6 + 5] = b;
+    } else {
+        N[0 * 6 + 0] = (-Cf - Cr) / U;
+        N[0 * 6 + 1] = m * U + (b * Cr - a * Cf) / U;
+        N[2 * 6 + 0] = (b * Cr - a * Cf) / U;
+        N[2 * 6 + 1] = (-a * a * Cf - b * b * Cr) / U;
+        F[0 * 2 + 0] = -Cf;
+        F[2 * 2 + 0] = -a * Cf;
+    }
+    if (!rigid) {
+        N[1 * 6 + 1] = ms * h * U;
+        N[1 * 6 + 2] = v->d_phi;
+        N[1 * 6 + 3] = v->k_phi - ms * h * g;
+        N[3 * 6 + 2] = -1.0;
+        F[1 * 2 + 1] = ms * h * g;
+    }
+    /* Eq. (7): the bank pushes the whole mass sideways */
+    F[0 * 2 + 1] = m * g;
+
+    /* A_int = -M^-1 N, B_int = M^-1 F (Eqs. 8, 9), one solve for both. */
+    double W[4 * 4], R[4 * 8];
+    memcpy(W, M, sizeof W);
+    for (int i = 0; i < 4; i++) {
+        for (int j = 0; j < nq; j++)
+            R[i * 8 + j] = -N[i * 6 + j];
+        for (int j = nq; j < 6; j++)
+            R[i * 8 + j] = 0.0;
+        R[i * 8 + 6] = F[i * 2 + 0];
+        R[i * 8 + 7] = F[i * 2 + 1];
+    }
+    int rc = zmp_la_solve(4, W, R, 8);
+    if (rc != ZMP_OK)
+        return rc;
+    for (int i = 0; i < 4; i++) {
+        for (int j = 0; j < 6; j++)
+            Ai[i][j] = R[i * 8 + j];
+        Bi[i][0] = R[i * 8 + 6];
+        Bi[i][1] = R[i * 8 + 7];
+    }
+    if (rigid) {
+        /* No roll: the placeholder roll rows stay identically zero. */
+        for (int j = 0; j < 6; j++)
+            Ai[2][j] = Ai[3][j] = 0.0;
+        Bi[2][0] = Bi[2][1] = Bi[3][0] = Bi[3][1] = 0.0;
+    }
+    return ZMP_OK;
+}
+
+int zmp_model_build(const zmp_vehicle *v, zmp_model_kind kind, double u,
+                    zmp_model *out)
+{
+    if (!v || !out || !(u > 0.0) || !isfinite(u))
+        return ZMP_E_INVAL;
+    if (kind != ZMP_MODEL_ROLL && kind != ZMP_MODEL_ROLL_LAG &&
+        kind != ZMP_MODEL_RIGID)
+        return ZMP_E_INVAL;
+    if (kind == ZMP_MODEL_ROLL_LAG && !(v->sigma_f > 0.0 && v->sigma_r > 0.0))
+        return ZMP_E_INVAL;
+
+    double Ai[4][6], Bi[4][2];
+    int rc = interior(v, kind, u, Ai, Bi);
+    if (rc != ZMP_OK)
+        return rc;
+
+    zmp_model m;
+    memset(&m, 0, sizeof m);
+    m.kind = kind;
+    m.nx = kind == ZMP_MODEL_ROLL_LAG ? ZMP_NX_LAG : ZMP_NX;
+    m.u = u;
+    m.half_track = 0.5 * v->t_r;
+
+    /* Eq. (10): interior block in rows/cols 1..4, ydot = V + U psi,
+     * psidot = r.  With lag, the force states follow at 6 and 7. */
+    static const int q2x[6] = { ZMP_X_V, ZMP_X_R, ZMP_X_PHIDOT, ZMP_X_PHI,
+                                ZMP_X_FYF, ZMP_X_FYR };
+    const int nq = kind == ZMP_MODEL_ROLL_LAG ? 6 : 4;
+    for (int i = 0; i < 4; i++) {
+        for (int j = 0; j < nq; j++)
+            m.A[q2x[i]][q2x[j]] = Ai[i][j];
+        m.B[q2x[i]][0] = Bi[i][0];
+        m.B[q2x[i]][1] = Bi[i][1];
+    }
+    m.A[ZMP_X_Y][ZMP_X_V] = 1.0;
+    m.A[ZMP_X_Y][ZMP_X_PSI] = u;
+    m.A[ZMP_X_PSI][ZMP_X_R] = 1.0;
+    if (kind == ZMP_MODEL_ROLL_LAG) {
+        /* sigma/U dF/dt + F = C alpha, alpha_f = (V + a r)/U - delta */
+        const double kf = u / v->sigma_f, kr = u / v->sigma_r;
+        m.A[ZMP_X_FYF][ZMP_X_V] = kf * v->c_f / u;
+        m.A[ZMP_X_FYF][ZMP_X_R] = kf * v->c_f * v->a / u;
+        m.A[ZMP_X_FYF][ZMP_X_FYF] = -kf;
+        m.B[ZMP_X_FYF][0] = -kf * v->c_f;
+        m.A[ZMP_X_FYR][ZMP_X_V] = kr * v->c_r / u;
+        m.A[ZMP_X_FYR][ZMP_X_R] = -kr * v->c_r * v->b / u;
+        m.A[ZMP_X_FYR][ZMP_X_FYR] = -kr;
+    }
+
+    if (kind == ZMP_MODEL_RIGID) {
+        /* Eq. (1) with the body rigid on the terrain (roll = bank) and
+         * small angles: yZMP = h phi_t - h/g a_Gy + I_xz/(m g) rdot. */
+        const double h = v->h, g = v->g;
+        m.c_acc[ZMP_X_V] = -h / g;
+        m.c_acc[ZMP_X_R] = v->i_xz / (v->m * g);
+        m.c_pos[ZMP_X_R] = -h * u / g;
+        m.d_pos[ZMP_U_BANK] = h;
+    } else {
+        /* Eq. (14) */
+        const double h = v->h_sr, g = v->g;
+        m.c_acc[ZMP_X_V] = -h / g;
+        m.c_acc[ZMP_X_PHIDOT] = -v->i_xx / (v->m * g);
+        m.c_pos[ZMP_X_R] = -h * u / g;
+        m.c_pos[ZMP_X_PHI] = h;
+        m.d_pos[ZMP_U_BANK] = h;
+    }
+    *out = m;
+    return ZMP_OK;
+}
+
+int zmp_model_reduced_index(zmp_model_kind kind, int idx[ZMP_NR_MAX], int *nr)
+{
+    if (!idx || !nr)
+        return ZMP_E_INVAL;
+    static const int base[ZMP_NR_MAX] = { ZMP_X_V, ZMP_X_R, ZMP_X_PHIDOT,
+                                          ZMP_X_PHI, ZMP_X_FYF, ZMP_X_FYR };
+    switch (kind) {
+    case ZMP_MODEL_ROLL:
+    case ZMP_MODEL_RIGID:
+        *nr = ZMP_NR;
+        break;
+    case ZMP_MODEL_ROLL_LAG:
+        *nr = ZMP_NR_LAG;
+        break;
+    default:
+        return ZMP_E_INVAL;
+    }
+    memcpy(idx, base, sizeof base);
+    return ZMP_OK;
+}
+
+int zmp_model_trim(const zmp_model *m, double bank, double x_out[ZMP_NX_MAX],
+                   double *delta_out)
+{
+    if (!m || !x_out || !delta_out || !isfinite(bank))
+        return ZMP_E_INVAL;
+    /* Steady state with r = phidot = 0: the derivatives of V, r, phidot
+     * (and the tire forces) vanish.  Unknowns: V, delta, phi (roll models),
+     * Fyf and Fyr (lag).  Square by construction. */
+    int eq[5], unk[5], n = 0;
+    const int roll = m->kind != ZMP_MODEL_RIGID;
+    eq[n] = ZMP_X_V;     unk[n++] = ZMP_X_V;
+    eq[n] = ZMP_X_R;     unk[n++] = -1; /* delta */
+    if (roll) {
+        eq[n] = ZMP_X_PHIDOT; unk[n++] = ZMP_X_PHI;
+    }
+    if (m->kind == ZMP_MODEL_ROLL_LAG) {
+        eq[n] = ZMP_X_FYF; unk[n++] = ZMP_X_FYF;
+        eq[n] = ZMP_X_FYR; unk[n++] = ZMP_X_FYR;
+    }
+    double M[5 * 5], rhs[5];
+    for (int i = 0; i < n; i++) {
+        for (int j = 0; j < n; j++)
+            M[i * n + j] = unk[j] < 0 ? m->B[eq[i]][ZMP_U_DELTA]
+                                      : m->A[eq[i]][unk[j]];
+        rhs[i] = -m->B[eq[i]][ZMP_U_BANK] * bank;
+    }
+    int rc = zmp_la_solve(n, M, rhs, 1);
+    if (rc != ZMP_OK)
+        return rc;
+    memset(x_out, 0, sizeof(double) * ZMP_NX_MAX);
+    for (int j = 0; j < n; j++) {
+        if (unk[j] < 0)
+            *delta_out = rhs[j];
+        else
+            x_out[unk[j]] = rhs[j];
+    }
+    return ZMP_OK;
+}
+
+int zmp_discretize(const zmp_model *m, double dt,
+                   double Ad[ZMP_NX_MAX][ZMP_NX_MAX],
+                   double Bd[ZMP_NX_MAX][ZMP_NU])
+{
+    if (!m || !Ad || !Bd || !(dt > 0.0))
+        return ZMP_E_INVAL;
+    return zmp_preview_matrices(m, dt, ZMP_BP_EXACT, Ad, Bd);
+}

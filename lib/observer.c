@@ -152,52 +152,53 @@ static int discrete_noise(int n, const double *A, const double *W, double dt,
     return ZMP_OK;
 }
 
-static double max_abs(int n, const double *a)
+/* X = S^{-1} C P with S = C P C^T + R, and PCt = P C^T, so that the gain
+ * is L = PCt S^{-1} = X^T (S and P symmetric).  C is m x n, r the m
+ * variances. */
+static int gain_terms(int n, int m, const double *P, const double *C,
+                      const double *CT, const double *r, double *PCt,
+                      double *X)
 {
-    double m = 0.0;
-    for (int i = 0; i < n; i++)
-        if (fabs(a[i]) > m)
-            m = fabs(a[i]);
-    return m;
+    double S[ZMP_NM * ZMP_NM];
+
+    zmp_la_matmul(n, n, m, P, CT, PCt);
+    zmp_la_matmul(m, n, m, C, PCt, S);
+    for (int i = 0; i < m; i++)
+        S[i * m + i] += r[i];
+    zmp_la_transpose(n, m, PCt, X);
+    return zmp_la_solve(m, S, X, n);
 }
 
 /* Iterate the a-priori Riccati recursion
  *   P <- Ad (P - P C^T (C P C^T + R)^{-1} C P) Ad^T + Qd
- * from P (a warm start: the previous node's answer) to convergence, and
- * give L = P C^T (C P C^T + R)^{-1}.  C is m x n, r the m variances. */
+ * from P (a warm start: the previous node's answer) until the largest
+ * change is below RICCATI_TOL of the largest entry, and give the gain of
+ * the settled P, L = P C^T (C P C^T + R)^{-1} (n x m). */
 static int riccati(int n, int m, const double *Ad, const double *Qd,
                    const double *C, const double *r, double *P, double *L,
                    int *iterations)
 {
     double AdT[ZMP_NR_MAX * ZMP_NR_MAX], CT[ZMP_NR_MAX * ZMP_NM];
-    double PCt[ZMP_NR_MAX * ZMP_NM], S[ZMP_NM * ZMP_NM];
-    double X[ZMP_NM * ZMP_NR_MAX], K[ZMP_NR_MAX * ZMP_NM];
+    double PCt[ZMP_NR_MAX * ZMP_NM], X[ZMP_NM * ZMP_NR_MAX];
     double KCP[ZMP_NR_MAX * ZMP_NR_MAX], Pp[ZMP_NR_MAX * ZMP_NR_MAX];
     double T[ZMP_NR_MAX * ZMP_NR_MAX], Pn[ZMP_NR_MAX * ZMP_NR_MAX];
-    double D[ZMP_NR_MAX * ZMP_NR_MAX];
     int rc;
 
     zmp_la_transpose(n, n, Ad, AdT);
     zmp_la_transpose(m, n, C, CT);
-    for (int it = 1; it <= ZMP_OBSERVER_MAX_ITER + 1; it++) {
-        /* Gain of the current P: K^T solves S K^T = C P (S symmetric). */
-        zmp_la_matmul(n, n, m, P, CT, PCt);
-        zmp_la_matmul(m, n, m, C, PCt, S);
-        for (int i = 0; i < m; i++)
-            S[i * m + i] += r[i];
-        zmp_la_transpose(n, m, PCt, X);
-        rc = zmp_la_solve(m, S, X, n);
+    for (int it = 1; it <= ZMP_OBSERVER_MAX_ITER; it++) {
+        double change = 0.0, size = 0.0;
+
+        rc = gain_terms(n, m, P, C, CT, r, PCt, X);
         if (rc != ZMP_OK)
             return rc;
-        zmp_la_transpose(m, n, X, K);
-        if (it > ZMP_OBSERVER_MAX_ITER)
-            break;
-
-        zmp_la_matmul(n, m, n, K, X, KCP);   /* K C P = K S K^T */
+        zmp_la_matmul(n, m, n, PCt, X, KCP);
         for (int i = 0; i < n * n; i++)
             Pp[i] = P[i] - KCP[i];
         zmp_la_matmul(n, n, n, Ad, Pp, T);
         zmp_la_matmul(n, n, n, T, AdT, Pn);
+        /* Symmetrise: rounding must not grow a skew part over thousands
+         * of iterations. */
         for (int i = 0; i < n; i++)
             for (int j = 0; j <= i; j++) {
                 const double s = 0.5 * (Pn[i * n + j] + Pn[j * n + i]) +
@@ -205,19 +206,17 @@ static int riccati(int n, int m, const double *Ad, const double *Qd,
                 Pn[i * n + j] = s;
                 Pn[j * n + i] = s;
             }
-        for (int i = 0; i < n * n; i++)
-            D[i] = Pn[i] - P[i];
+        for (int i = 0; i < n * n; i++) {
+            if (fabs(Pn[i] - P[i]) > change)
+                change = fabs(Pn[i] - P[i]);
+            if (fabs(Pn[i]) > size)
+                size = fabs(Pn[i]);
+        }
         memcpy(P, Pn, sizeof(double) * (size_t)(n * n));
-        if (!isfinite(max_abs(n * n, P)))
+        if (!isfinite(size))
             return ZMP_E_NOCONV;
-        if (max_abs(n * n, D) <= RICCATI_TOL * max_abs(n * n, P)) {
-            /* The gain of the settled P. */
-            zmp_la_matmul(n, n, m, P, CT, PCt);
-            zmp_la_matmul(m, n, m, C, PCt, S);
-            for (int i = 0; i < m; i++)
-                S[i * m + i] += r[i];
-            zmp_la_transpose(n, m, PCt, X);
-            rc = zmp_la_solve(m, S, X, n);
+        if (change <= RICCATI_TOL * size) {
+            rc = gain_terms(n, m, P, C, CT, r, PCt, X);
             if (rc != ZMP_OK)
                 return rc;
             zmp_la_transpose(m, n, X, L);
@@ -339,11 +338,12 @@ int zmp_observer_build(const zmp_vehicle *v, const zmp_observer_config *c,
     int ridx[ZMP_NR_MAX], nr = 0;
     double gf[ZMP_NR], gm[ZMP_NR];
     double P0[2][ZMP_NR_MAX * ZMP_NR_MAX];
+    zmp_error err;
     int rc;
 
     if (v == NULL || c == NULL || out == NULL || !config_valid(c))
         return ZMP_E_INVAL;
-    rc = zmp_vehicle_validate(v, NULL);
+    rc = zmp_vehicle_validate(v, &err);
     if (rc != ZMP_OK)
         return rc;
     rc = zmp_model_reduced_index(ZMP_MODEL_ROLL, ridx, &nr);
@@ -426,15 +426,15 @@ int zmp_observer_step(const zmp_observer_gains *g, zmp_observer *o, double U,
         }
     } else {
         /* Start from what is measured directly, zero for the rest: the
-         * correction below then fills in V (and phi without roll). */
+         * selector rows of C are unit vectors, so C_sel^T z_sel puts each
+         * measured state in place.  The correction below then fills in V
+         * (and phi without roll) from a_y. */
+        static const int direct[] = { ZMP_Z_YAW_RATE, ZMP_Z_ROLL_RATE,
+                                      ZMP_Z_ROLL };
         for (int i = 0; i < nr; i++) {
             x[i] = 0.0;
-            if (n0->c[ZMP_Z_YAW_RATE][i] == 1.0)
-                x[i] = z[ZMP_Z_YAW_RATE];
-            else if (n0->c[ZMP_Z_ROLL_RATE][i] == 1.0)
-                x[i] = z[ZMP_Z_ROLL_RATE];
-            else if (have_roll && n0->c[ZMP_Z_ROLL][i] == 1.0)
-                x[i] = z[ZMP_Z_ROLL];
+            for (int k = 0; k < (have_roll ? 3 : 2); k++)
+                x[i] += n0->c[direct[k]][i] * z[direct[k]];
         }
     }
 

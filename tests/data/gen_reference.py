@@ -557,7 +557,6 @@ def main():
         chk.append(("lag", U, T) + vanloan_check(A, B, T))
     worst_roll = max(max(c[3], c[4]) for c in chk if c[0] == "roll")
     worst_lag = max(max(c[3], c[4]) for c in chk if c[0] == "lag")
-    worst = max(worst_roll, worst_lag)
     assert worst_roll < 1e-14 and worst_lag < 1e-11, chk
     h.raw("/* ---- preview matrices A_p = expm(A T), B_p exact (Van Loan) ------------\n"
           " * scipy.linalg.expm of the same block differs from these by at most\n"

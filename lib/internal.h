@@ -14,6 +14,17 @@ int zmp_preview_rows_from(const zmp_model *m,
                           const double Ap[ZMP_NX_MAX][ZMP_NX_MAX],
                           const double Bp[ZMP_NX_MAX][ZMP_NU], zmp_rows *out);
 
+/* Length of each correction half-cosine: the configured one, else 1/(2f)
+ * of the driver's profile (Eqs. 27-28 run at the driver's frequency). */
+double zmp_correction_duration(const zmp_profile *p, double configured);
+/* Simulated time of a scenario: its duration, else long enough for the
+ * profile, two corrections and settling. */
+double zmp_run_duration(const zmp_scenario *s, const zmp_profile *p,
+                        double correction);
+/* Initial full state and steering offset of a scenario (zero or trim). */
+int zmp_scenario_initial(const zmp_model *m, const zmp_scenario *s,
+                         double x0[ZMP_NX_MAX], double *delta0);
+
 /* Hermite basis at s in [0, 1] of a cell of width du: weights of the left
  * value, left slope, right value, right slope. */
 static inline void zmp_hermite(double s, double du, double w[4])

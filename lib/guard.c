@@ -1,0 +1,117 @@
+/*
+ * guard.c - the intervention state machine: watches the previewed yZMP and
+ * replaces the driver's steering by the corrections of Eqs. (27) and (28).
+ * The simulation and zmpd both drive this one implementation, so what the
+ * analysis predicts is what the daemon does.
+ */
+#include "internal.h"
+
+#include <math.h>
+#include <string.h>
+
+void zmp_guard_config_default(zmp_guard_config *c)
+{
+    c->strategy = ZMP_STRATEGY_RETURN;
+    c->threshold = 1.0;
+    c->warn = 0.8;
+    c->duration = 0.5 / 0.55;   /* 1/(2f) of the paper's 0.55 Hz case */
+    c->counter_amplitude = 0.0; /* 0: mirror the steering at the trigger */
+    c->rest = 0.0;
+    c->latch = 0;
+}
+
+int zmp_guard_init(zmp_guard *g, const zmp_guard_config *c)
+{
+    if (!g || !c || !(c->threshold > 0.0) || !(c->duration > 0.0) ||
+        !isfinite(c->warn) || !isfinite(c->rest) ||
+        !(c->counter_amplitude >= 0.0) || c->strategy < ZMP_STRATEGY_NONE ||
+        c->strategy > ZMP_STRATEGY_COUNTER)
+        return ZMP_E_INVAL;
+    memset(g, 0, sizeof *g);
+    g->cfg = *c;
+    g->t_trigger = -1.0;
+    g->state = ZMP_GUARD_DRIVER;
+    return ZMP_OK;
+}
+
+void zmp_guard_reset(zmp_guard *g)
+{
+    g->state = ZMP_GUARD_DRIVER;
+    g->side = 0;
+}
+
+double zmp_guard_command(const zmp_guard *g, double t, double driver_steer)
+{
+    switch (g->state) {
+    case ZMP_GUARD_RETURNING:
+    case ZMP_GUARD_COUNTERING:
+        return zmp_halfcos(g->from, g->to, g->t0, g->cfg.duration, t);
+    case ZMP_GUARD_HOLD:
+        return g->cfg.rest;
+    case ZMP_GUARD_DRIVER:
+    default:
+        return driver_steer;
+    }
+}
+
+static void start(zmp_guard *g, zmp_guard_state s, double t, double from,
+                  double to, int side)
+{
+    if (g->t_trigger < 0.0)
+        g->t_trigger = t;
+    g->state = s;
+    g->t0 = t;
+    g->from = from;
+    g->to = to;
+    g->side = side;
+    g->corrections++;
+}
+
+int zmp_guard_step(zmp_guard *g, double t, double yp, double steer_now,
+                   zmp_guard_out *out)
+{
+    if (!g || !out || !isfinite(t) || !isfinite(yp) || !isfinite(steer_now))
+        return ZMP_E_INVAL;
+    const zmp_guard_config *c = &g->cfg;
+    const int over = fabs(yp) >= c->threshold;
+    const int side = yp >= 0.0 ? 1 : -1;
+    int triggered = 0;
+
+    switch (g->state) {
+    case ZMP_GUARD_DRIVER:
+        if (over && c->strategy == ZMP_STRATEGY_RETURN) {
+            start(g, ZMP_GUARD_RETURNING, t, steer_now, c->rest, side);
+            triggered = 1;
+        } else if (over && c->strategy == ZMP_STRATEGY_COUNTER) {
+            /* Eq. (28a): to the opposite amplitude, -A about the rest. */
+            const double dev = steer_now - c->rest;
+            const double amp = c->counter_amplitude > 0.0 ? c->counter_amplitude : fabs(dev);
+            start(g, ZMP_GUARD_COUNTERING, t, steer_now,
+                  c->rest - (dev >= 0.0 ? 1.0 : -1.0) * amp, side);
+            triggered = 1;
+        }
+        break;
+    case ZMP_GUARD_COUNTERING:
+        if (over && side == -g->side) {
+            /* Eq. (28b): the over-correction now threatens the other side. */
+            start(g, ZMP_GUARD_RETURNING, t, steer_now, c->rest, side);
+            triggered = 1;
+        } else if (!c->latch && t >= g->t0 + 2.0 * c->duration) {
+            /* On a bus nobody holds -A for ever: after one more duration
+             * without a threat on the other side, return anyway. */
+            start(g, ZMP_GUARD_RETURNING, t, steer_now, c->rest, g->side);
+        }
+        break;
+    case ZMP_GUARD_RETURNING:
+        if (t >= g->t0 + c->duration)
+            g->state = c->latch ? ZMP_GUARD_HOLD : ZMP_GUARD_DRIVER;
+        break;
+    case ZMP_GUARD_HOLD:
+        break;
+    }
+    out->triggered = triggered;
+    out->warning = fabs(yp) >= c->warn;
+    out->state = g->state;
+    out->active = g->state != ZMP_GUARD_DRIVER;
+    return ZMP_OK;
+}

@@ -1,0 +1,260 @@
+/*
+ * search.c - the minimum-preview search of section 4: for one steering
+ * (amplitude, frequency), the smallest preview on a 0.01 s lattice for which
+ * the corrected manoeuvre keeps |normalised current yZMP| below 0.98.
+ *
+ * Work shared between previews: the driver-only run is simulated once per
+ * cell; a preview only decides where on it the guard triggers (one dot
+ * product per sample), and the corrected run starts from the stored state at
+ * that instant.  A failing preview stops as soon as its peak reaches the
+ * acceptance level, so the paper's linear scan costs little more than the
+ * one successful run.
+ */
+#include "internal.h"
+
+#include <math.h>
+#include <string.h>
+
+void zmp_search_config_default(zmp_search_config *c)
+{
+    c->maneuver = ZMP_MANEUVER_RETURN;
+    c->accept = 0.98;         /* the paper's 0.97-0.98 band */
+    c->threshold = 1.0;       /* |previewed yZMP| >= T_r/2 */
+    c->preview_step = 0.01;
+    c->preview_max = 1.5;
+    c->method = ZMP_SEARCH_LINEAR;
+}
+
+int zmp_search_init(zmp_search_ctx *ctx, const zmp_vehicle *v,
+                    const zmp_scenario *s, const zmp_search_config *c)
+{
+    if (!ctx || !v || !s || !c || !(s->dt > 0.0) || !(c->preview_step > 0.0) ||
+        !(c->preview_max >= 0.0) || !(c->accept > 0.0) ||
+        (c->maneuver != ZMP_MANEUVER_RETURN && c->maneuver != ZMP_MANEUVER_COUNTER))
+        return ZMP_E_INVAL;
+    const long np = lround(c->preview_max / c->preview_step) + 1;
+    if (np > ZMP_SIM_MAX_PREVIEWS)
+        return ZMP_E_TOO_LONG;
+
+    zmp_model m;
+    int rc = zmp_model_build(v, s->kind, s->speed, &m);
+    if (rc != ZMP_OK)
+        return rc;
+    int idx[ZMP_NR_MAX];
+    if ((rc = zmp_model_reduced_index(s->kind, idx, &ctx->nr)) != ZMP_OK)
+        return rc;
+    double Ad[ZMP_NX_MAX][ZMP_NX_MAX], Bd[ZMP_NX_MAX][ZMP_NU];
+    if ((rc = zmp_discretize(&m, s->dt, Ad, Bd)) != ZMP_OK)
+        return rc;
+    double x0[ZMP_NX_MAX];
+    if ((rc = zmp_scenario_initial(&m, s, x0, &ctx->trim_delta)) != ZMP_OK)
+        return rc;
+
+    ctx->vehicle = *v;
+    ctx->scn = *s;
+    ctx->cfg = *c;
+    ctx->nprev = (int)np;
+    ctx->half_track = m.half_track;
+    ctx->h_bank = m.d_pos[ZMP_U_BANK] / m.half_track;
+    const int nr = ctx->nr;
+    for (int i = 0; i < nr; i++) {
+        ctx->x0[i] = x0[idx[i]];
+        for (int j = 0; j < nr; j++)
+            ctx->ad[i][j] = Ad[idx[i]][idx[j]];
+        for (int j = 0; j < ZMP_NU; j++)
+            ctx->bd[i][j] = Bd[idx[i]][j];
+    }
+    for (int p = 0; p < ctx->nprev; p++) {
+        zmp_rows r;
+        if ((rc = zmp_preview_rows(&m, p * c->preview_step, ZMP_BP_EXACT, &r)) != ZMP_OK)
+            return rc;
+        memset(ctx->rows[p], 0, sizeof ctx->rows[p]);
+        for (int i = 0; i < nr; i++)
+            ctx->rows[p][i] = r.kx[idx[i]] / m.half_track;
+        ctx->rows[p][ZMP_NR_MAX + 0] = r.ku[0] / m.half_track;
+        ctx->rows[p][ZMP_NR_MAX + 1] = r.ku[1] / m.half_track;
+    }
+    ctx->n = 0;
+    return ZMP_OK;
+}
+
+/* Normalised yZMP of a row for reduced state x and steering delta. */
+static inline double row_eval(const zmp_search_ctx *c, const double *row,
+                              const double *x, double delta)
+{
+    double y = (row[ZMP_NR_MAX + 1] + c->h_bank) * c->scn.bank +
+               row[ZMP_NR_MAX] * delta;
+    for (int i = 0; i < c->nr; i++)
+        y += row[i] * x[i];
+    return y;
+}
+
+static inline void step(const zmp_search_ctx *c, const double *x, double delta,
+                        double *xn)
+{
+    for (int i = 0; i < c->nr; i++) {
+        double a = c->bd[i][0] * delta + c->bd[i][1] * c->scn.bank;
+        for (int j = 0; j < c->nr; j++)
+            a += c->ad[i][j] * x[j];
+        xn[i] = a;
+    }
+}
+
+typedef struct cell {
+    zmp_profile driver;
+    zmp_guard_config guard;
+} cell;
+
+/* The driver-only run of a cell, kept in ctx for every preview. */
+static int driver_run(zmp_search_ctx *c, double amplitude, double frequency,
+                      cell *cl)
+{
+    if (!isfinite(amplitude) || !(frequency > 0.0))
+        return ZMP_E_INVAL;
+    zmp_profile_default(&cl->driver, ZMP_PROFILE_EVASIVE);
+    cl->driver.amplitude = amplitude;
+    cl->driver.frequency = frequency;
+    cl->driver.offset = c->trim_delta;
+    const double corr = zmp_correction_duration(&cl->driver, 0.0);
+    const double T = zmp_run_duration(&c->scn, &cl->driver, corr);
+    const long n = lround(T / c->scn.dt) + 1;
+    if (n > ZMP_SIM_MAX_SAMPLES)
+        return ZMP_E_TOO_LONG;
+
+    zmp_guard_config_default(&cl->guard);
+    cl->guard.strategy = c->cfg.maneuver == ZMP_MANEUVER_COUNTER ? ZMP_STRATEGY_COUNTER
+                                                                 : ZMP_STRATEGY_RETURN;
+    cl->guard.threshold = c->cfg.threshold;
+    cl->guard.warn = c->cfg.threshold;
+    cl->guard.duration = corr;
+    cl->guard.counter_amplitude = fabs(amplitude);
+    cl->guard.rest = c->trim_delta;
+    cl->guard.latch = 1;
+
+    c->n = (int)n;
+    memcpy(c->xs[0], c->x0, sizeof c->x0);
+    double peak = 0.0;
+    for (int k = 0; k < c->n; k++) {
+        const double t = k * c->scn.dt;
+        const double d = zmp_profile_eval(&cl->driver, t);
+        c->steer[k] = d;
+        c->ynow[k] = row_eval(c, c->rows[0], c->xs[k], d);
+        peak = fmax(peak, fabs(c->ynow[k]));
+        c->prefix_peak[k] = peak;
+        if (k + 1 < c->n)
+            step(c, c->xs[k], d, c->xs[k + 1]);
+    }
+    return ZMP_OK;
+}
+
+/* Peak |current yZMP| of the run corrected with preview index p.  With
+ * stop_at > 0 the run ends as soon as the peak reaches it. */
+static double corrected_peak(zmp_search_ctx *c, const cell *cl, int p,
+                             double stop_at)
+{
+    const double *row = c->rows[p];
+    const double thr = c->cfg.threshold;
+    int k0 = -1;
+    for (int k = 0; k < c->n; k++) {
+        if (stop_at > 0.0 && c->prefix_peak[k] >= stop_at)
+            return c->prefix_peak[k];
+        if (fabs(row_eval(c, row, c->xs[k], c->steer[k])) >= thr) {
+            k0 = k;
+            break;
+        }
+    }
+    if (k0 < 0)
+        return c->prefix_peak[c->n - 1];
+
+    /* Replay the guard from the trigger sample on the stored state. */
+    zmp_guard g;
+    zmp_guard_init(&g, &cl->guard);
+    double peak = c->prefix_peak[k0];
+    double x[ZMP_NR_MAX], xn[ZMP_NR_MAX];
+    memcpy(x, c->xs[k0], sizeof x);
+    for (int k = k0; k < c->n; k++) {
+        const double t = k * c->scn.dt;
+        const double d = k == k0 ? c->steer[k]
+                                 : zmp_guard_command(&g, t, zmp_profile_eval(&cl->driver, t));
+        if (k > k0) {
+            const double yn = fabs(row_eval(c, c->rows[0], x, d));
+            if (yn > peak) {
+                peak = yn;
+                if (stop_at > 0.0 && peak >= stop_at)
+                    return peak;
+            }
+        }
+        zmp_guard_out go;
+        zmp_guard_step(&g, t, row_eval(c, row, x, d), d, &go);
+        step(c, x, d, xn);
+        memcpy(x, xn, sizeof x);
+    }
+    return peak;
+}
+
+int zmp_search_cell(zmp_search_ctx *ctx, double amplitude, double frequency,
+                    zmp_search_result *out)
+{
+    if (!ctx || !out)
+        return ZMP_E_INVAL;
+    cell cl;
+    int rc = driver_run(ctx, amplitude, frequency, &cl);
+    if (rc != ZMP_OK)
+        return rc;
+    zmp_search_result r = { ZMP_SEARCH_NOT_PREVENTABLE, -1.0,
+                            ctx->prefix_peak[ctx->n - 1], -1.0, 0 };
+    if (r.peak_uncorrected < 1.0) {
+        r.status = ZMP_SEARCH_NO_ROLLOVER;
+        *out = r;
+        return ZMP_OK;
+    }
+    const double acc = ctx->cfg.accept;
+    int found = -1;
+    if (ctx->cfg.method == ZMP_SEARCH_LINEAR) {
+        for (int p = 0; p < ctx->nprev; p++) {
+            r.simulations++;
+            if (corrected_peak(ctx, &cl, p, acc) < acc) {
+                found = p;
+                break;
+            }
+        }
+    } else {
+        /* Smallest passing preview, assuming that more preview never
+         * hurts: true on the paper's grid, checked against the scan by
+         * the tests. */
+        int lo = 0, hi = ctx->nprev - 1;
+        r.simulations++;
+        if (corrected_peak(ctx, &cl, hi, acc) < acc) {
+            while (lo < hi) {
+                const int mid = lo + (hi - lo) / 2;
+                r.simulations++;
+                if (corrected_peak(ctx, &cl, mid, acc) < acc)
+                    hi = mid;
+                else
+                    lo = mid + 1;
+            }
+            found = lo;
+        }
+    }
+    if (found >= 0) {
+        r.status = ZMP_SEARCH_FOUND;
+        r.min_preview = found * ctx->cfg.preview_step;
+        r.peak_at_min_preview = corrected_peak(ctx, &cl, found, 0.0);
+    }
+    *out = r;
+    return ZMP_OK;
+}
+
+int zmp_search_peaks(zmp_search_ctx *ctx, double amplitude, double frequency,
+                     double *peaks, int n_out)
+{
+    if (!ctx || !peaks || n_out < 0 || n_out > ctx->nprev)
+        return ZMP_E_INVAL;
+    cell cl;
+    int rc = driver_run(ctx, amplitude, frequency, &cl);
+    if (rc != ZMP_OK)
+        return rc;
+    for (int p = 0; p < n_out; p++)
+        peaks[p] = corrected_peak(ctx, &cl, p, 0.0);
+    return ZMP_OK;
+}

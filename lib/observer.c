@@ -41,9 +41,10 @@ void zmp_observer_config_default(zmp_observer_config *c)
     /* Lateral force error of 1.6 kN (10 % of the tire force at 5 m/s^2 on a
      * 3.3 t truck: the linear-tire error dominates) over 0.2 s. */
     c->q_lateral = 1.0e6;
-    /* Roll moment of 0.7 kN m (roll stiffness 10 % off at 3 deg, road
-     * input) over 0.1 s. */
-    c->q_roll = 1.0e5;
+    /* Roll moment of 100 N m (road input, aero) over 0.05 s.  Larger
+     * values make phi an integral of phidot (slow to converge) and the
+     * estimate less robust to a roll-stiffness error: docs/observer.md. */
+    c->q_roll = 1.0e3;
     /* A 6-axis automotive IMU at 100 Hz (noise density ~0.03 deg/s/sqrt(Hz)
      * plus quantisation, ~0.5 mg/sqrt(Hz) plus vibration). */
     c->r_yaw_rate = 0.005;

@@ -1,0 +1,767 @@
+/*
+ * test_observer.c - the steady-state Kalman observer (lib/observer.c).
+ *
+ * Reference gains from tests/data/gen_observer_ref.py (scipy's
+ * solve_discrete_are), the discrete model also against the shared
+ * tests/data/reference.h; then behaviour on simulated data: convergence,
+ * steady-state error along the paper's manoeuvre, consistency with the
+ * filter's own covariance, and rejection of bad input.
+ */
+#include <check.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "zmp.h"
+#include "observer_ref.h"
+#include "reference.h"
+
+#ifndef ZMP_SRCDIR
+#define ZMP_SRCDIR "."
+#endif
+#define VEHICLE_FILE ZMP_SRCDIR "/vehicles/gmc2500-1989.ini"
+
+#define DEG (3.14159265358979323846 / 180.0)
+#define PI 3.14159265358979323846
+
+/* The paper's manoeuvre: U = 26.8 m/s, 8 deg bank, Eq. 26 steering. */
+#define MAN_U 26.8
+#define MAN_BANK (8.0 * DEG)
+#define MAN_A (-8.5 * DEG)
+#define MAN_F 0.55
+#define SIM_DT 0.001      /* truth integration step, s */
+#define IMU_EVERY 10      /* IMU period = 10 truth steps = 0.01 s */
+
+static zmp_vehicle veh;
+
+static void load_vehicle(void)
+{
+    zmp_error err;
+    int rc = zmp_vehicle_load(VEHICLE_FILE, &veh, &err);
+    ck_assert_msg(rc == ZMP_OK, "%s: %s", VEHICLE_FILE, err.message);
+}
+
+/* ---- deterministic noise: splitmix64 and Box-Muller -------------------- */
+typedef struct rng { uint64_t s; int have; double spare; } rng;
+
+static uint64_t rng_next(rng *r)
+{
+    uint64_t z = (r->s += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+static double rng_uniform(rng *r)   /* (0, 1) */
+{
+    return ((double)(rng_next(r) >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+}
+
+static double rng_gauss(rng *r)
+{
+    if (r->have) {
+        r->have = 0;
+        return r->spare;
+    }
+    const double u1 = rng_uniform(r), u2 = rng_uniform(r);
+    const double rad = sqrt(-2.0 * log(u1));
+    r->spare = rad * sin(2.0 * PI * u2);
+    r->have = 1;
+    return rad * cos(2.0 * PI * u2);
+}
+
+/* ---- helpers -------------------------------------------------------------- */
+static double relerr(const double *got, const double *ref, int n)
+{
+    double e = 0.0, s = 0.0;
+    for (int i = 0; i < n; i++) {
+        if (fabs(got[i] - ref[i]) > e)
+            e = fabs(got[i] - ref[i]);
+        if (fabs(ref[i]) > s)
+            s = fabs(ref[i]);
+    }
+    return s > 0.0 ? e / s : e;
+}
+
+static void config_at(zmp_observer_config *c, double U)
+{
+    zmp_observer_config_default(c);
+    c->speeds.start = U;
+    c->speeds.step = 0.5;
+    c->speeds.n = 2;
+}
+
+/* Eq. (26) */
+static double steer_eq26(double t)
+{
+    if (t <= 0.0)
+        return 0.0;
+    if (t <= 1.0 / (2.0 * MAN_F))
+        return MAN_A / 2.0 * sin(2.0 * PI * MAN_F * t - PI / 2.0) + MAN_A / 2.0;
+    return MAN_A;
+}
+
+/* IMU measurement of the full state x at input u: a_y from Eq. (13). */
+static void measure(const zmp_model *m, const double *x, const double u[ZMP_NU],
+                    double z[ZMP_NM])
+{
+    double vdot = m->B[ZMP_X_V][0] * u[0] + m->B[ZMP_X_V][1] * u[1];
+    for (int j = 0; j < m->nx; j++)
+        vdot += m->A[ZMP_X_V][j] * x[j];
+    z[ZMP_Z_YAW_RATE] = x[ZMP_X_R];
+    z[ZMP_Z_ROLL_RATE] = x[ZMP_X_PHIDOT];
+    z[ZMP_Z_LAT_ACCEL] = vdot + m->u * x[ZMP_X_R];
+    z[ZMP_Z_ROLL] = x[ZMP_X_PHI];
+}
+
+/* Normalised current yZMP, Eq. (14), from the model's output weights. */
+static double yzmp_norm(const zmp_model *m, const double *x, const double u[ZMP_NU])
+{
+    double y = m->d_pos[0] * u[0] + m->d_pos[1] * u[1];
+    for (int i = 0; i < m->nx; i++) {
+        double xd = m->B[i][0] * u[0] + m->B[i][1] * u[1];
+        for (int j = 0; j < m->nx; j++)
+            xd += m->A[i][j] * x[j];
+        y += m->c_acc[i] * xd + m->c_pos[i] * x[i];
+    }
+    return y / m->half_track;
+}
+
+static const int ridx[ZMP_NR] = { ZMP_X_V, ZMP_X_R, ZMP_X_PHIDOT, ZMP_X_PHI };
+
+/* A full-size state from the reduced estimate (y, psi do not matter). */
+static void full_from_reduced(const double *xr, double *x)
+{
+    memset(x, 0, sizeof(double) * ZMP_NX_MAX);
+    for (int i = 0; i < ZMP_NR; i++)
+        x[ridx[i]] = xr[i];
+}
+
+typedef struct run_stats {
+    double rms[ZMP_NR];     /* RMS estimation error per state */
+    double rms_yzmp;        /* RMS error of normalised yZMP */
+    double peak_yzmp;       /* peak |true normalised yZMP| */
+    int samples;
+} run_stats;
+
+/* The paper's manoeuvre at 1 ms, the observer at every tenth step with
+ * seeded measurement noise (sigma scaled by noise, 0 = noise-free); errors
+ * from t_from on.  The truth runs the vehicle `truth`; the estimated yZMP
+ * uses the nominal one, as the daemon does. */
+static void run_maneuver(const zmp_observer_gains *g, const zmp_vehicle *truth,
+                         int have_roll, double noise, uint64_t seed,
+                         double t_from, double t_end, run_stats *st)
+{
+    zmp_model m, mn;
+    double Ad[ZMP_NX_MAX][ZMP_NX_MAX], Bd[ZMP_NX_MAX][ZMP_NU];
+    double x[ZMP_NX_MAX] = { 0 }, xn[ZMP_NX_MAX], xe[ZMP_NX_MAX];
+    const double sig[ZMP_NM] = { g->cfg.r_yaw_rate, g->cfg.r_roll_rate,
+                                 g->cfg.r_lat_accel, g->cfg.r_roll };
+    double se[ZMP_NR] = { 0 }, sy = 0.0;
+    zmp_observer o;
+    rng r = { seed, 0, 0.0 };
+    const int steps = (int)lround(t_end / SIM_DT);
+
+    ck_assert_int_eq(zmp_model_build(truth, ZMP_MODEL_ROLL, MAN_U, &m), ZMP_OK);
+    ck_assert_int_eq(zmp_model_build(&veh, ZMP_MODEL_ROLL, MAN_U, &mn), ZMP_OK);
+    ck_assert_int_eq(zmp_discretize(&m, SIM_DT, Ad, Bd), ZMP_OK);
+    zmp_observer_reset(&o);
+    memset(st, 0, sizeof(*st));
+    for (int k = 0; k <= steps; k++) {
+        const double t = k * SIM_DT;
+        const double u[ZMP_NU] = { steer_eq26(t), MAN_BANK };
+        if (k % IMU_EVERY == 0) {
+            double z[ZMP_NM];
+            measure(&m, x, u, z);
+            for (int i = 0; i < ZMP_NM; i++)
+                z[i] += noise * sig[i] * rng_gauss(&r);
+            ck_assert_int_eq(zmp_observer_step(g, &o, MAN_U, u, z, have_roll),
+                             ZMP_OK);
+            if (t >= t_from - 1e-9) {
+                for (int i = 0; i < ZMP_NR; i++) {
+                    const double e = o.x[i] - x[ridx[i]];
+                    se[i] += e * e;
+                }
+                full_from_reduced(o.x, xe);
+                const double yt = yzmp_norm(&m, x, u);
+                const double ey = yzmp_norm(&mn, xe, u) - yt;
+                sy += ey * ey;
+                if (fabs(yt) > st->peak_yzmp)
+                    st->peak_yzmp = fabs(yt);
+                st->samples++;
+            }
+        }
+        for (int i = 0; i < m.nx; i++) {
+            double a = Bd[i][0] * u[0] + Bd[i][1] * u[1];
+            for (int j = 0; j < m.nx; j++)
+                a += Ad[i][j] * x[j];
+            xn[i] = a;
+        }
+        memcpy(x, xn, sizeof(x));
+    }
+    for (int i = 0; i < ZMP_NR; i++)
+        st->rms[i] = sqrt(se[i] / st->samples);
+    st->rms_yzmp = sqrt(sy / st->samples);
+}
+
+/* ---- (1) reference: scipy's DARE and the shared discrete model ---------- */
+START_TEST(test_reference_gain)
+{
+    const int k = _i;   /* speed index */
+    zmp_observer_config c;
+    zmp_observer_gains g;
+
+    load_vehicle();
+    config_at(&c, zmp_oref_speeds[k]);
+    c.dt = zmp_oref_dt;
+    c.q_steer = zmp_oref_q_steer;
+    c.q_lateral = zmp_oref_q_lateral;
+    c.q_roll = zmp_oref_q_roll;
+    c.r_yaw_rate = zmp_oref_sigma[0];
+    c.r_roll_rate = zmp_oref_sigma[1];
+    c.r_lat_accel = zmp_oref_sigma[2];
+    c.r_roll = zmp_oref_sigma[3];
+    ck_assert_int_eq(zmp_observer_build(&veh, &c, &g), ZMP_OK);
+    ck_assert_int_eq(g.nr, ZMP_NR);
+    ck_assert_int_eq(g.n, 2);
+
+    const zmp_observer_node *nd = &g.node[0];
+    double ad[16], bd[8], qd[16], cm[16], dm[8];
+    for (int i = 0; i < 4; i++) {
+        for (int j = 0; j < 4; j++) {
+            ad[i * 4 + j] = nd->ad[i][j];
+            qd[i * 4 + j] = nd->qd[i][j];
+            cm[i * 4 + j] = nd->c[i][j];
+        }
+        for (int j = 0; j < 2; j++) {
+            bd[i * 2 + j] = nd->bd[i][j];
+            dm[i * 2 + j] = nd->d[i][j];
+        }
+    }
+    ck_assert_double_le(relerr(ad, &zmp_oref_Ad[k][0][0], 16), ZMP_OREF_TOL_MODEL);
+    ck_assert_double_le(relerr(bd, &zmp_oref_Bd[k][0][0], 8), ZMP_OREF_TOL_MODEL);
+    ck_assert_double_le(relerr(qd, &zmp_oref_Qd[k][0][0], 16), ZMP_OREF_TOL_MODEL);
+    ck_assert_double_le(relerr(cm, &zmp_oref_C[k][0][0], 16), ZMP_OREF_TOL_MODEL);
+    ck_assert_double_le(relerr(dm, &zmp_oref_D[k][0][0], 8), ZMP_OREF_TOL_MODEL);
+
+    /* The other helper's independent model (its first three rows of C). */
+    ck_assert_double_eq_tol(zmp_ref_kf_speeds[k], zmp_oref_speeds[k], 1e-12);
+    ck_assert_double_le(relerr(ad, &zmp_ref_kf_Ad[k][0][0], 16), ZMP_REF_TOL_MODEL);
+    ck_assert_double_le(relerr(bd, &zmp_ref_kf_Bd[k][0][0], 8), ZMP_REF_TOL_MODEL);
+    ck_assert_double_le(relerr(cm, &zmp_ref_kf_C[k][0][0], 12), ZMP_REF_TOL_MODEL);
+    ck_assert_double_le(relerr(dm, &zmp_ref_kf_D[k][0][0], 6), ZMP_REF_TOL_MODEL);
+
+    for (int s = 0; s < 2; s++) {
+        double p[16], l[16];
+        for (int i = 0; i < 4; i++)
+            for (int j = 0; j < 4; j++) {
+                p[i * 4 + j] = nd->p[s][i][j];
+                l[i * 4 + j] = nd->l[s][i][j];
+            }
+        ck_assert_double_le(relerr(p, &zmp_oref_P[k][s][0][0], 16), ZMP_OREF_TOL_GAIN);
+        ck_assert_double_le(relerr(l, &zmp_oref_L[k][s][0][0], 16), ZMP_OREF_TOL_GAIN);
+        ck_assert_int_gt(nd->iterations[s], 1);
+        ck_assert_int_lt(nd->iterations[s], ZMP_OBSERVER_MAX_ITER);
+    }
+    zmp_observer_free(&g);
+}
+END_TEST
+
+START_TEST(test_defaults)
+{
+    zmp_observer_config c;
+    zmp_observer_gains g;
+
+    zmp_observer_config_default(&c);
+    ck_assert_double_eq(c.dt, 0.01);
+    ck_assert_double_eq(c.speeds.start, 5.0);
+    ck_assert_double_eq(c.speeds.step, 0.5);
+    ck_assert_int_eq(c.speeds.n, 81);
+    /* The reference header is generated for the defaults. */
+    ck_assert_double_eq(c.q_steer, zmp_oref_q_steer);
+    ck_assert_double_eq(c.q_lateral, zmp_oref_q_lateral);
+    ck_assert_double_eq(c.q_roll, zmp_oref_q_roll);
+    ck_assert_double_eq(c.r_yaw_rate, zmp_oref_sigma[0]);
+    ck_assert_double_eq(c.r_roll_rate, zmp_oref_sigma[1]);
+    ck_assert_double_eq(c.r_lat_accel, zmp_oref_sigma[2]);
+    ck_assert_double_eq(c.r_roll, zmp_oref_sigma[3]);
+
+    load_vehicle();
+    ck_assert_int_eq(zmp_observer_build(&veh, &c, &g), ZMP_OK);
+    ck_assert_int_eq(g.n, 81);
+    ck_assert_ptr_nonnull(g.node);
+    ck_assert_uint_eq(g.bytes, 81 * sizeof(zmp_observer_node));
+    ck_assert_double_eq_tol(g.node[80].speed, 45.0, 1e-12);
+
+    /* Every node's error dynamics (I - L C) A_d are stable: 600 steps
+     * (6 s; the slowest pole, at 45 m/s, is -2/s) shrink any initial
+     * error by three orders of magnitude. */
+    for (int i = 0; i < g.n; i++) {
+        for (int s = 0; s < 2; s++) {
+            const int m = s ? 4 : 3;
+            const zmp_observer_node *nd = &g.node[i];
+            double e[4][4], f[4][4];
+            for (int a = 0; a < 4; a++)
+                for (int b = 0; b < 4; b++)
+                    e[a][b] = a == b;
+            for (int it = 0; it < 600; it++) {
+                double t[4][4];
+                for (int a = 0; a < 4; a++)
+                    for (int b = 0; b < 4; b++) {
+                        double acc = 0.0;
+                        for (int q = 0; q < 4; q++)
+                            acc += nd->ad[a][q] * e[q][b];
+                        t[a][b] = acc;
+                    }
+                for (int a = 0; a < 4; a++)
+                    for (int b = 0; b < 4; b++) {
+                        double acc = t[a][b];
+                        for (int mm = 0; mm < m; mm++)
+                            for (int q = 0; q < 4; q++)
+                                acc -= nd->l[s][a][mm] * nd->c[mm][q] * t[q][b];
+                        f[a][b] = acc;
+                    }
+                memcpy(e, f, sizeof(e));
+            }
+            double nrm = 0.0;
+            for (int a = 0; a < 4; a++)
+                for (int b = 0; b < 4; b++)
+                    nrm = fmax(nrm, fabs(e[a][b]));
+            ck_assert_msg(nrm < 1e-3, "node %d set %d: |((I-LC)Ad)^600| = %g",
+                          i, s, nrm);
+            /* Without a roll sensor the roll column of L is zero. */
+            for (int a = 0; a < 4; a++)
+                ck_assert_double_eq(nd->l[0][a][ZMP_Z_ROLL], 0.0);
+        }
+    }
+    zmp_observer_free(&g);
+    ck_assert_ptr_null(g.node);
+    ck_assert_uint_eq(g.bytes, 0);
+    zmp_observer_free(&g);   /* twice is harmless */
+}
+END_TEST
+
+/* ---- (2) convergence from a wrong initial state, noise-free ------------ */
+START_TEST(test_convergence)
+{
+    const int have_roll = _i;
+    zmp_observer_config c;
+    zmp_observer_gains g;
+    zmp_model m;
+    double Ad[ZMP_NX_MAX][ZMP_NX_MAX], Bd[ZMP_NX_MAX][ZMP_NU];
+    double x[ZMP_NX_MAX] = { 0 }, xn[ZMP_NX_MAX], delta0;
+    zmp_observer o;
+    /* The error norm, scaled per state so that V (m/s) does not swamp the
+     * angles: 1 m/s ~ 0.1 rad/s ~ 0.05 rad. */
+    const double scale[ZMP_NR] = { 1.0, 10.0, 10.0, 20.0 };
+    double e0 = 0.0, e_at[4] = { 0 };
+    const double t_check[4] = { 0.5, 1.0, 1.5, 2.0 };
+
+    load_vehicle();
+    zmp_observer_config_default(&c);
+    ck_assert_int_eq(zmp_observer_build(&veh, &c, &g), ZMP_OK);
+    ck_assert_int_eq(zmp_model_build(&veh, ZMP_MODEL_ROLL, MAN_U, &m), ZMP_OK);
+    ck_assert_int_eq(zmp_discretize(&m, SIM_DT, Ad, Bd), ZMP_OK);
+    /* Truth: straight on the bank in trim, then the Eq. 26 steer on top. */
+    ck_assert_int_eq(zmp_model_trim(&m, MAN_BANK, x, &delta0), ZMP_OK);
+
+    /* Observer seeded far off: 1 m/s, 0.1 rad/s, 0.1 rad/s, 0.05 rad. */
+    zmp_observer_reset(&o);
+    o.x[0] = x[ZMP_X_V] + 1.0;
+    o.x[1] = x[ZMP_X_R] + 0.1;
+    o.x[2] = x[ZMP_X_PHIDOT] - 0.1;
+    o.x[3] = x[ZMP_X_PHI] + 0.05;
+    o.u_prev[0] = delta0;
+    o.u_prev[1] = MAN_BANK;
+    o.initialised = 1;
+    for (int i = 0; i < ZMP_NR; i++)
+        e0 = fmax(e0, scale[i] * fabs(o.x[i] - x[ridx[i]]));
+
+    for (int k = 0; k <= 2000; k++) {
+        const double t = k * SIM_DT;
+        const double u[ZMP_NU] = { delta0 + steer_eq26(t), MAN_BANK };
+        if (k % IMU_EVERY == 0 && k > 0) {
+            double z[ZMP_NM];
+            measure(&m, x, u, z);
+            ck_assert_int_eq(zmp_observer_step(&g, &o, MAN_U, u, z, have_roll),
+                             ZMP_OK);
+            double e = 0.0;
+            for (int i = 0; i < ZMP_NR; i++)
+                e = fmax(e, scale[i] * fabs(o.x[i] - x[ridx[i]]));
+            for (int j = 0; j < 4; j++)
+                if (fabs(t - t_check[j]) < 1e-9)
+                    e_at[j] = e;
+        }
+        for (int i = 0; i < m.nx; i++) {
+            double a = Bd[i][0] * u[0] + Bd[i][1] * u[1];
+            for (int j = 0; j < m.nx; j++)
+                a += Ad[i][j] * x[j];
+            xn[i] = a;
+        }
+        memcpy(x, xn, sizeof(x));
+    }
+    printf("convergence have_roll=%d: scaled error %.3g -> %.3g (0.5 s) "
+           "%.3g (1 s) %.3g (1.5 s) %.3g (2 s)\n", have_roll, e0, e_at[0],
+           e_at[1], e_at[2], e_at[3]);
+    /* The slowest error pole at 26.8 m/s is -2.9/s (3 measurements) or
+     * -3.7/s (4): 100x takes 1.6 s or 1.25 s (docs/observer.md). */
+    ck_assert_double_lt(e_at[have_roll ? 2 : 3], e0 / 100.0);
+    ck_assert_double_lt(e_at[1], e0 / 10.0);
+    zmp_observer_free(&g);
+}
+END_TEST
+
+/* ---- (3) steady-state error along the paper's manoeuvre ----------------- */
+/* Bounds: about 1.5x the worst of three seeds with the defaults
+ * (docs/observer.md), for both measurement sets: V m/s, r rad/s,
+ * phidot rad/s, phi rad, normalised yZMP. */
+static const double bound_rms[ZMP_NR + 1] = { 0.010, 0.0050, 0.0055, 0.0006,
+                                               0.003 };
+
+START_TEST(test_maneuver_rms)
+{
+    zmp_observer_config c;
+    zmp_observer_gains g;
+    run_stats st[2];
+
+    load_vehicle();
+    zmp_observer_config_default(&c);
+    ck_assert_int_eq(zmp_observer_build(&veh, &c, &g), ZMP_OK);
+    for (int seed = 1; seed <= 3; seed++) {
+        for (int hr = 0; hr < 2; hr++) {
+            run_maneuver(&g, &veh, hr, 1.0, (uint64_t)seed, 1.0, 6.0, &st[hr]);
+            printf("maneuver seed %d have_roll=%d: RMS V %.4f m/s, r %.5f, "
+                   "phidot %.5f rad/s, phi %.5f rad, yZMP %.5f (peak %.2f, "
+                   "%d samples)\n", seed, hr, st[hr].rms[0], st[hr].rms[1],
+                   st[hr].rms[2], st[hr].rms[3], st[hr].rms_yzmp,
+                   st[hr].peak_yzmp, st[hr].samples);
+            for (int i = 0; i < ZMP_NR; i++)
+                ck_assert_double_lt(st[hr].rms[i], bound_rms[i]);
+            ck_assert_double_lt(st[hr].rms_yzmp, bound_rms[ZMP_NR]);
+            /* The filter must beat the raw rate gyros it is fed. */
+            ck_assert_double_lt(st[hr].rms[1], c.r_yaw_rate);
+            ck_assert_double_lt(st[hr].rms[2], c.r_roll_rate);
+        }
+        /* the manoeuvre is the severe one: wheel lift in the truth */
+        ck_assert_double_gt(st[0].peak_yzmp, 1.0);
+    }
+    /* Noise-free: only the steering's inter-sample variation is left. */
+    run_maneuver(&g, &veh, 0, 0.0, 1, 1.0, 6.0, &st[0]);
+    printf("maneuver noise-free: RMS V %.2e, phi %.2e, yZMP %.2e\n",
+           st[0].rms[0], st[0].rms[3], st[0].rms_yzmp);
+    ck_assert_double_lt(st[0].rms_yzmp, 1e-3);
+    zmp_observer_free(&g);
+}
+END_TEST
+
+/* ---- (4) the roll-angle sensor ------------------------------------------- */
+/* Adding a measurement never increases the optimal error covariance: the
+ * a-posteriori roll-angle variance with IMU_ATTITUDE is below the one
+ * without, at every node. */
+static double pplus_diag(const zmp_observer_node *nd, int set, int i)
+{
+    const int m = set ? 4 : 3;
+    double s = nd->p[set][i][i];
+    for (int k = 0; k < m; k++)
+        for (int q = 0; q < 4; q++)
+            s -= nd->l[set][i][k] * nd->c[k][q] * nd->p[set][q][i];
+    return s;
+}
+
+START_TEST(test_roll_sensor_covariance)
+{
+    zmp_observer_config c;
+    zmp_observer_gains g;
+
+    load_vehicle();
+    zmp_observer_config_default(&c);
+    ck_assert_int_eq(zmp_observer_build(&veh, &c, &g), ZMP_OK);
+    for (int i = 0; i < g.n; i++) {
+        const double v0 = pplus_diag(&g.node[i], 0, 3);
+        const double v1 = pplus_diag(&g.node[i], 1, 3);
+        ck_assert_double_gt(v1, 0.0);
+        ck_assert_double_lt(v1, v0);
+    }
+    printf("sqrt(P+) phi at 26.5 m/s: %.5f rad without, %.5f rad with roll\n",
+           sqrt(pplus_diag(&g.node[43], 0, 3)), sqrt(pplus_diag(&g.node[43], 1, 3)));
+    zmp_observer_free(&g);
+}
+END_TEST
+
+/* Where the roll sensor pays off: the real roll stiffness differs from the
+ * model (suspension nonlinearity, load), here by -20 % and +20 %. */
+START_TEST(test_roll_sensor_mismatch)
+{
+    const double factor = _i == 0 ? 0.8 : 1.2;
+    zmp_observer_config c;
+    zmp_observer_gains g;
+    zmp_vehicle truth = veh;
+    run_stats st[2];
+
+    load_vehicle();
+    truth = veh;
+    truth.k_phi *= factor;
+    zmp_observer_config_default(&c);
+    ck_assert_int_eq(zmp_observer_build(&veh, &c, &g), ZMP_OK);
+    for (int hr = 0; hr < 2; hr++) {
+        run_maneuver(&g, &truth, hr, 1.0, 3, 1.0, 6.0, &st[hr]);
+        printf("K_phi x %.1f have_roll=%d: RMS V %.4f m/s, phi %.5f rad, "
+               "yZMP %.5f\n", factor, hr, st[hr].rms[0], st[hr].rms[3],
+               st[hr].rms_yzmp);
+    }
+    ck_assert_double_lt(st[1].rms[3], 0.8 * st[0].rms[3]);
+    ck_assert_double_lt(st[1].rms_yzmp, 0.5 * st[0].rms_yzmp);
+    zmp_observer_free(&g);
+}
+END_TEST
+
+/* Off-node speed: linear interpolation between 26.5 and 27.0 against a
+ * grid with a node at 26.8. */
+START_TEST(test_interpolation)
+{
+    zmp_observer_config c;
+    zmp_observer_gains gi, gn;
+    run_stats si, sn;
+
+    load_vehicle();
+    zmp_observer_config_default(&c);
+    ck_assert_int_eq(zmp_observer_build(&veh, &c, &gi), ZMP_OK);
+    config_at(&c, MAN_U);
+    ck_assert_int_eq(zmp_observer_build(&veh, &c, &gn), ZMP_OK);
+    run_maneuver(&gi, &veh, 1, 1.0, 7, 1.0, 6.0, &si);
+    run_maneuver(&gn, &veh, 1, 1.0, 7, 1.0, 6.0, &sn);
+    printf("interpolated vs node: yZMP RMS %.5f vs %.5f\n", si.rms_yzmp,
+           sn.rms_yzmp);
+    ck_assert_double_lt(fabs(si.rms_yzmp - sn.rms_yzmp), 0.05 * sn.rms_yzmp);
+    for (int i = 0; i < ZMP_NR; i++)
+        ck_assert_double_lt(fabs(si.rms[i] - sn.rms[i]), 0.05 * sn.rms[i]);
+    zmp_observer_free(&gi);
+    zmp_observer_free(&gn);
+}
+END_TEST
+
+/* The filter is the Kalman filter of its own model: with the truth driven
+ * by its Q_d and R, the error covariance is its a-posteriori P. */
+START_TEST(test_consistency)
+{
+    const int have_roll = _i;
+    const int m = have_roll ? 4 : 3;
+    zmp_observer_config c;
+    zmp_observer_gains g;
+    zmp_observer o;
+    rng r = { 12345, 0, 0.0 };
+    double chol[4][4] = { { 0 } }, x[4] = { 0 }, xn[4], se[4] = { 0 };
+    double pplus[4][4];
+    const int n = 40000;     /* 400 s */
+
+    load_vehicle();
+    config_at(&c, MAN_U);
+    ck_assert_int_eq(zmp_observer_build(&veh, &c, &g), ZMP_OK);
+    const zmp_observer_node *nd = &g.node[0];
+    const double sig[ZMP_NM] = { c.r_yaw_rate, c.r_roll_rate, c.r_lat_accel,
+                                 c.r_roll };
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j <= i; j++) {
+            double s = nd->qd[i][j];
+            for (int k = 0; k < j; k++)
+                s -= chol[i][k] * chol[j][k];
+            chol[i][j] = i == j ? sqrt(s) : s / chol[j][j];
+        }
+    /* P+ = (I - L C) P */
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 4; j++) {
+            double s = nd->p[have_roll][i][j];
+            for (int k = 0; k < m; k++)
+                for (int q = 0; q < 4; q++)
+                    s -= nd->l[have_roll][i][k] * nd->c[k][q] * nd->p[have_roll][q][j];
+            pplus[i][j] = s;
+        }
+
+    zmp_observer_reset(&o);
+    o.initialised = 1;      /* truth and estimate both start at zero */
+    const double u[ZMP_NU] = { 0.0, 0.0 };
+    for (int k = 0; k < n; k++) {
+        double w[4], z[ZMP_NM];
+        for (int i = 0; i < 4; i++)
+            w[i] = rng_gauss(&r);
+        for (int i = 0; i < 4; i++) {
+            double a = 0.0;
+            for (int j = 0; j < 4; j++)
+                a += nd->ad[i][j] * x[j];
+            for (int j = 0; j <= i; j++)
+                a += chol[i][j] * w[j];
+            xn[i] = a;
+        }
+        memcpy(x, xn, sizeof(x));
+        for (int i = 0; i < ZMP_NM; i++) {
+            double a = sig[i] * rng_gauss(&r);
+            for (int j = 0; j < 4; j++)
+                a += nd->c[i][j] * x[j];
+            z[i] = a;
+        }
+        ck_assert_int_eq(zmp_observer_step(&g, &o, MAN_U, u, z, have_roll),
+                         ZMP_OK);
+        if (k >= 1000)
+            for (int i = 0; i < 4; i++)
+                se[i] += (o.x[i] - x[i]) * (o.x[i] - x[i]);
+    }
+    for (int i = 0; i < 4; i++) {
+        const double got = sqrt(se[i] / (n - 1000)), want = sqrt(pplus[i][i]);
+        printf("consistency have_roll=%d state %d: RMS %.5g, sqrt(P+) %.5g\n",
+               have_roll, i, got, want);
+        ck_assert_double_lt(fabs(got / want - 1.0), 0.10);
+    }
+    zmp_observer_free(&g);
+}
+END_TEST
+
+/* ---- (5) bad input, limits ------------------------------------------------ */
+START_TEST(test_bad_input)
+{
+    zmp_observer_config c;
+    zmp_observer_gains g;
+    zmp_observer o, before;
+    const double u[ZMP_NU] = { 0.01, 0.0 };
+    double z[ZMP_NM] = { 0.02, 0.001, 0.5, 0.01 };
+
+    load_vehicle();
+    zmp_observer_config_default(&c);
+    ck_assert_int_eq(zmp_observer_build(&veh, &c, &g), ZMP_OK);
+    zmp_observer_reset(&o);
+    ck_assert_int_eq(zmp_observer_step(&g, &o, 20.0, u, z, 1), ZMP_OK);
+    ck_assert_int_eq(o.initialised, 1);
+    before = o;
+
+    ck_assert_int_eq(zmp_observer_step(NULL, &o, 20.0, u, z, 1), ZMP_E_INVAL);
+    ck_assert_int_eq(zmp_observer_step(&g, NULL, 20.0, u, z, 1), ZMP_E_INVAL);
+    ck_assert_int_eq(zmp_observer_step(&g, &o, 20.0, NULL, z, 1), ZMP_E_INVAL);
+    ck_assert_int_eq(zmp_observer_step(&g, &o, 20.0, u, NULL, 1), ZMP_E_INVAL);
+    ck_assert_int_eq(zmp_observer_step(&g, &o, NAN, u, z, 1), ZMP_E_INVAL);
+    ck_assert_int_eq(zmp_observer_step(&g, &o, INFINITY, u, z, 1), ZMP_E_INVAL);
+    const double ubad[ZMP_NU] = { NAN, 0.0 };
+    ck_assert_int_eq(zmp_observer_step(&g, &o, 20.0, ubad, z, 1), ZMP_E_INVAL);
+    const double ubad2[ZMP_NU] = { 0.0, -INFINITY };
+    ck_assert_int_eq(zmp_observer_step(&g, &o, 20.0, ubad2, z, 0), ZMP_E_INVAL);
+    for (int i = 0; i < ZMP_NM; i++) {
+        const double keep = z[i];
+        z[i] = NAN;
+        ck_assert_int_eq(zmp_observer_step(&g, &o, 20.0, u, z, 1), ZMP_E_INVAL);
+        z[i] = keep;
+    }
+    ck_assert_mem_eq(&o, &before, sizeof(o));
+
+    /* Without the roll sensor its slot is not read. */
+    z[ZMP_Z_ROLL] = NAN;
+    ck_assert_int_eq(zmp_observer_step(&g, &o, 20.0, u, z, 0), ZMP_OK);
+    ck_assert_double_eq(o.innov[ZMP_Z_ROLL], 0.0);
+    z[ZMP_Z_ROLL] = 0.01;
+
+    /* Outside the grid: clamped, updated, flagged; never a crash. */
+    before = o;
+    ck_assert_int_eq(zmp_observer_step(&g, &o, 1.0, u, z, 1), ZMP_E_OUT_OF_TABLE);
+    ck_assert_int_ne(memcmp(&o, &before, sizeof(o)), 0);
+    ck_assert_int_eq(zmp_observer_step(&g, &o, 80.0, u, z, 1), ZMP_E_OUT_OF_TABLE);
+    ck_assert_int_eq(zmp_observer_step(&g, &o, -3.0, u, z, 1), ZMP_E_OUT_OF_TABLE);
+    ck_assert_int_eq(zmp_observer_step(&g, &o, 45.0, u, z, 1), ZMP_OK);
+    ck_assert_int_eq(zmp_observer_step(&g, &o, 5.0, u, z, 1), ZMP_OK);
+    for (int i = 0; i < ZMP_NR; i++)
+        ck_assert(isfinite(o.x[i]));
+
+    /* A zeroed gains struct is refused, not dereferenced. */
+    zmp_observer_gains empty;
+    memset(&empty, 0, sizeof(empty));
+    ck_assert_int_eq(zmp_observer_step(&empty, &o, 20.0, u, z, 1), ZMP_E_INVAL);
+    zmp_observer_free(&empty);
+    zmp_observer_free(NULL);
+    zmp_observer_reset(NULL);
+    zmp_observer_free(&g);
+}
+END_TEST
+
+START_TEST(test_bad_config)
+{
+    zmp_observer_config c;
+    zmp_observer_gains g;
+
+    load_vehicle();
+    memset(&g, 0x5a, sizeof(g));
+    const zmp_observer_gains untouched = g;
+    zmp_observer_config_default(&c);
+    ck_assert_int_eq(zmp_observer_build(NULL, &c, &g), ZMP_E_INVAL);
+    ck_assert_int_eq(zmp_observer_build(&veh, NULL, &g), ZMP_E_INVAL);
+    ck_assert_int_eq(zmp_observer_build(&veh, &c, NULL), ZMP_E_INVAL);
+
+#define BAD(field, value) do { \
+        zmp_observer_config_default(&c); \
+        c.field = value; \
+        ck_assert_int_eq(zmp_observer_build(&veh, &c, &g), ZMP_E_INVAL); \
+    } while (0)
+    BAD(dt, 0.0);
+    BAD(dt, -0.01);
+    BAD(dt, NAN);
+    BAD(speeds.n, 1);
+    BAD(speeds.n, ZMP_TABLE_MAX_SPEEDS + 1);
+    BAD(speeds.start, 0.0);
+    BAD(speeds.step, 0.0);
+    BAD(speeds.step, INFINITY);
+    BAD(q_steer, -1.0);
+    BAD(q_lateral, NAN);
+    BAD(q_roll, INFINITY);
+    BAD(r_yaw_rate, 0.0);
+    BAD(r_roll_rate, -0.1);
+    BAD(r_lat_accel, NAN);
+    BAD(r_roll, 0.0);
+#undef BAD
+    ck_assert_mem_eq(&g, &untouched, sizeof(g));
+
+    /* An invalid vehicle is refused by its validation. */
+    zmp_vehicle bad = veh;
+    bad.c_f = 1000.0;
+    zmp_observer_config_default(&c);
+    ck_assert_int_ne(zmp_observer_build(&bad, &c, &g), ZMP_OK);
+    ck_assert_mem_eq(&g, &untouched, sizeof(g));
+
+    /* Zero process noise is a valid (if trusting) model. */
+    c.q_steer = c.q_lateral = c.q_roll = 0.0;
+    c.speeds.n = 3;
+    ck_assert_int_eq(zmp_observer_build(&veh, &c, &g), ZMP_OK);
+    zmp_observer_free(&g);
+}
+END_TEST
+
+static Suite *observer_suite(void)
+{
+    Suite *s = suite_create("observer");
+    TCase *core = tcase_create("core");
+    TCase *sim = tcase_create("simulation");
+    TCase *limits = tcase_create("limits");
+
+    tcase_add_loop_test(core, test_reference_gain, 0, ZMP_OREF_N);
+    tcase_add_test(core, test_defaults);
+    tcase_set_timeout(core, 30);
+    tcase_add_loop_test(sim, test_convergence, 0, 2);
+    tcase_add_test(sim, test_maneuver_rms);
+    tcase_add_test(sim, test_interpolation);
+    tcase_add_test(core, test_roll_sensor_covariance);
+    tcase_add_loop_test(sim, test_roll_sensor_mismatch, 0, 2);
+    tcase_add_loop_test(sim, test_consistency, 0, 2);
+    tcase_set_timeout(sim, 60);
+    tcase_add_test(limits, test_bad_input);
+    tcase_add_test(limits, test_bad_config);
+    tcase_set_timeout(limits, 30);
+    suite_add_tcase(s, core);
+    suite_add_tcase(s, sim);
+    suite_add_tcase(s, limits);
+    return s;
+}
+
+int main(void)
+{
+    SRunner *sr = srunner_create(observer_suite());
+    srunner_run_all(sr, CK_NORMAL);
+    const int failed = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+}

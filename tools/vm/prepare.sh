@@ -111,7 +111,10 @@ if [ ! -f "$initrd" ]; then
     cp "$kdir"/modules/*.ko "$kdir/modules/order" "$stage/lib/modules/"
     (cd "$stage" && find . -print0 | cpio --null -o -H newc --quiet) > "$initrd.tmp"
     rm -rf "$stage"
-    rm -f "$vmdir"/initramfs-*.cpio
     mv "$initrd.tmp" "$initrd"
 fi
+# Old images go once no run can still be about to hand them to qemu; so do
+# control directories of runs killed too hard to clean up after themselves.
+find "$vmdir" -maxdepth 1 -name 'initramfs-*.cpio' ! -path "$initrd" -mmin +10 -delete
+find "$vmdir" -maxdepth 1 -name 'run.*' -mmin +1440 -exec rm -rf {} +
 echo "$kdir/vmlinuz $initrd"

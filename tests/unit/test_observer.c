@@ -517,6 +517,33 @@ START_TEST(test_roll_sensor_mismatch)
 }
 END_TEST
 
+/* Cornering stiffness 20 % below the model (worn tires, wet road): lateral
+ * velocity is the weakly observable state and goes wrong by the model
+ * error, while yZMP, carried mostly by the measured a_y, stays usable. */
+START_TEST(test_cornering_mismatch)
+{
+    zmp_observer_config c;
+    zmp_observer_gains g;
+    zmp_vehicle truth;
+    run_stats st;
+
+    load_vehicle();
+    truth = veh;
+    truth.c_f *= 0.8;
+    truth.c_r *= 0.8;
+    zmp_observer_config_default(&c);
+    ck_assert_int_eq(zmp_observer_build(&veh, &c, &g), ZMP_OK);
+    for (int hr = 0; hr < 2; hr++) {
+        run_maneuver(&g, &truth, hr, 1.0, 5, 1.0, 6.0, &st);
+        printf("C x 0.8 have_roll=%d: RMS V %.3f m/s, phi %.5f rad, "
+               "yZMP %.5f\n", hr, st.rms[0], st.rms[3], st.rms_yzmp);
+        ck_assert_double_lt(st.rms_yzmp, 0.045);
+        ck_assert_double_lt(st.rms[3], 0.012);
+    }
+    zmp_observer_free(&g);
+}
+END_TEST
+
 /* Off-node speed: linear interpolation between 26.5 and 27.0 against a
  * grid with a node at 26.8. */
 START_TEST(test_interpolation)
@@ -746,6 +773,7 @@ static Suite *observer_suite(void)
     tcase_add_test(sim, test_interpolation);
     tcase_add_test(core, test_roll_sensor_covariance);
     tcase_add_loop_test(sim, test_roll_sensor_mismatch, 0, 2);
+    tcase_add_test(sim, test_cornering_mismatch);
     tcase_add_loop_test(sim, test_consistency, 0, 2);
     tcase_set_timeout(sim, 60);
     tcase_add_test(limits, test_bad_input);

@@ -139,6 +139,16 @@ int zmp_model_build(const zmp_vehicle *v, zmp_model_kind kind, double u,
  * reduced state i; *nr is 4 or 6. */
 int zmp_model_reduced_index(zmp_model_kind kind, int idx[ZMP_NR_MAX], int *nr);
 
+/* Eigenvalues of A (modes): two zeros for lateral position and heading,
+ * then the interior modes.  *n is nx (6, 8; 4 for the rigid model). */
+int zmp_model_eigenvalues(const zmp_model *m, double re[ZMP_NX_MAX],
+                          double im[ZMP_NX_MAX], int *n);
+
+/* Steady state at constant input u (interior states; y and psi are free):
+ * x_ss full-size with y = psi = 0. */
+int zmp_model_steady(const zmp_model *m, const double u[ZMP_NU],
+                     double x_ss[ZMP_NX_MAX]);
+
 /* Straight-line trim on a bank (zero yaw rate, zero roll rate): the steering
  * that holds the heading and the state it settles in.  x_out is full-size. */
 int zmp_model_trim(const zmp_model *m, double bank, double x_out[ZMP_NX_MAX],

@@ -1,0 +1,42 @@
+/*
+ * zmp_cli.h - what the subcommands of the `zmp` CLI share: option parsing
+ * helpers and the vehicle/scenario options every analysis takes.
+ */
+#ifndef ZMP_CLI_H
+#define ZMP_CLI_H
+
+#include "zmp.h"
+
+#include <stdio.h>
+
+#define CLI_PI 3.14159265358979323846
+#define CLI_DEG (CLI_PI / 180.0)
+/* Longest value list one option takes (A:B:STEP or a,b,c). */
+#define CLI_MAX_LIST 4096
+
+typedef struct cli_list {
+    int n;
+    double v[CLI_MAX_LIST];
+} cli_list;
+
+/* Print "zmp <cmd>: message" on stderr; returns 2 (usage) for chaining. */
+int cli_usage_error(const char *cmd, const char *fmt, ...);
+int cli_error(const char *cmd, const char *fmt, ...);
+/* Parse a finite number, naming the option on error. */
+int cli_number(const char *cmd, const char *opt, const char *s, double *out);
+int cli_int(const char *cmd, const char *opt, const char *s, int *out);
+/* "A:B:STEP" (inclusive, tolerant of rounding) or "a,b,c" or one value. */
+int cli_list_parse(const char *cmd, const char *opt, const char *s, cli_list *out);
+/* Load a vehicle file, printing the file:line message on error. */
+int cli_vehicle(const char *cmd, const char *path, zmp_vehicle *v);
+int cli_model_kind(int tire_lag, int rigid);
+const char *cli_guard_state_name(zmp_guard_state s);
+
+int cmd_info(int argc, char **argv);
+int cmd_table(int argc, char **argv);
+int cmd_bode(int argc, char **argv);
+int cmd_sim(int argc, char **argv);
+int cmd_sweep(int argc, char **argv);
+int cmd_peaks(int argc, char **argv);
+
+#endif

@@ -1,0 +1,575 @@
+/*
+ * zmp_sim_cmds.c - the time-domain subcommands: sim (one manoeuvre, per
+ * sample), sweep (minimum preview over grids, on every core) and peaks
+ * (peak current yZMP against preview, Fig. 5).
+ */
+#define _GNU_SOURCE
+#include "zmp_cli.h"
+
+#include <getopt.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+enum { OPT_VEHICLE = 256, OPT_MANEUVER, OPT_AMPLITUDE, OPT_FREQUENCY,
+       OPT_PREVIEW, OPT_SPEED, OPT_BANK, OPT_LAG, OPT_DT, OPT_DURATION,
+       OPT_FORMAT, OPT_INITIAL, OPT_NOCORR, OPT_JOBS, OPT_MAXPREV, OPT_METHOD,
+       OPT_CORRDUR, OPT_EVERY, OPT_RIGID };
+
+/* Options common to all three. */
+typedef struct scen_opts {
+    const char *vehicle;
+    double speed, bank_deg, dt, duration, max_preview;
+    int lag, rigid;
+    zmp_initial initial;
+} scen_opts;
+
+static void scen_defaults(scen_opts *s)
+{
+    memset(s, 0, sizeof *s);
+    s->speed = 26.8;
+    s->bank_deg = 8.0;
+    s->dt = 1e-3;
+    s->max_preview = 1.5;
+}
+
+/* Returns 1 if handled, 0 if not a common option, 2 on error. */
+static int scen_opt(const char *cmd, int o, scen_opts *s)
+{
+    switch (o) {
+    case OPT_VEHICLE: s->vehicle = optarg; return 1;
+    case OPT_SPEED: return cli_number(cmd, "--speed", optarg, &s->speed) ? 2 : 1;
+    case OPT_BANK: return cli_number(cmd, "--bank", optarg, &s->bank_deg) ? 2 : 1;
+    case OPT_DT: return cli_number(cmd, "--dt", optarg, &s->dt) ? 2 : 1;
+    case OPT_DURATION: return cli_number(cmd, "--duration", optarg, &s->duration) ? 2 : 1;
+    case OPT_MAXPREV: return cli_number(cmd, "--max-preview", optarg, &s->max_preview) ? 2 : 1;
+    case OPT_LAG: s->lag = 1; return 1;
+    case OPT_RIGID: s->rigid = 1; return 1;
+    case OPT_INITIAL:
+        if (!strcmp(optarg, "zero")) s->initial = ZMP_INITIAL_ZERO;
+        else if (!strcmp(optarg, "trim")) s->initial = ZMP_INITIAL_TRIM;
+        else return cli_usage_error(cmd, "--initial is zero or trim");
+        return 1;
+    }
+    return 0;
+}
+
+static int scen_build(const char *cmd, const scen_opts *o, double speed, zmp_scenario *s)
+{
+    zmp_scenario_default(s);
+    s->kind = cli_model_kind(o->lag, o->rigid);
+    s->speed = speed;
+    s->bank = o->bank_deg * CLI_DEG;
+    s->dt = o->dt;
+    s->duration = o->duration;
+    s->initial = o->initial;
+    if (!(speed > 0.0) || !(o->dt > 0.0) || o->duration < 0.0)
+        return cli_usage_error(cmd, "--speed and --dt must be positive");
+    return 0;
+}
+
+#define COMMON_OPTS \
+    { "vehicle", required_argument, 0, OPT_VEHICLE }, \
+    { "speed", required_argument, 0, OPT_SPEED }, \
+    { "bank", required_argument, 0, OPT_BANK }, \
+    { "tire-lag", no_argument, 0, OPT_LAG }, \
+    { "rigid", no_argument, 0, OPT_RIGID }, \
+    { "dt", required_argument, 0, OPT_DT }, \
+    { "duration", required_argument, 0, OPT_DURATION }, \
+    { "initial", required_argument, 0, OPT_INITIAL }, \
+    { "help", no_argument, 0, 'h' }
+
+#define COMMON_HELP \
+    "  --vehicle FILE     vehicle INI file (required)\n" \
+    "  --speed U          longitudinal speed, m/s (default 26.8)\n" \
+    "  --bank DEG         terrain bank, degrees (default 8)\n" \
+    "  --tire-lag         roll model with first-order tire lag\n" \
+    "  --rigid            2-DOF rigid model instead of the roll model\n" \
+    "  --dt S             sample period (default 0.001)\n" \
+    "  --duration S       simulated time (default: manoeuvre + corrections + 3 s)\n" \
+    "  --initial zero|trim  zero state (paper) or straight-line trim on the bank\n"
+
+/* ---- sim -------------------------------------------------------------- */
+
+static void sim_help(FILE *f)
+{
+    fprintf(f,
+        "usage: zmp sim --vehicle FILE --maneuver none|1|2|fishhook|sine-dwell\n"
+        "               [--amplitude DEG] [--frequency HZ] [--preview S] [--no-correction]\n"
+        "               [--correction-duration S] [--every N] [--format csv|summary] [...]\n"
+        "\n"
+        "Simulate one manoeuvre on the linear model (exact zero-order hold) with the\n"
+        "guard in the loop.  Maneuver 1 and 2: the driver's evasive input of Eq. (26)\n"
+        "with correction #1 (Eq. 27) or #2 (Eq. 28); fishhook and sine-dwell: the NHTSA\n"
+        "and FMVSS 126 inputs with correction #1; none: no steering at all.\n"
+        "CSV columns: t_s,steer_rad,yzmp_now,yzmp_preview,state (yZMP normalised by\n"
+        "T_r/2; state DRIVER, RETURNING, COUNTERING or HOLD).  A summary goes to stderr.\n"
+        "\n"
+        "  --amplitude DEG    road-wheel amplitude A (default -8.5: toward the slope)\n"
+        "  --frequency HZ     steering frequency f (default 0.55; sine-dwell 0.7)\n"
+        "  --preview S        preview horizon T (default 0.33)\n"
+        "  --no-correction    driver only (the paper's Fig. 6b)\n"
+        "  --correction-duration S  length of each correction (default 1/(2f))\n"
+        "  --every N          print every Nth sample (default 1)\n"
+        COMMON_HELP
+        "\n"
+        "examples:\n"
+        "  zmp sim --vehicle vehicles/gmc2500-1989.ini --maneuver 1 --amplitude -8.5 \\\n"
+        "          --frequency 0.55 --preview 0.33 > fig6a.csv\n"
+        "  zmp sim --vehicle vehicles/gmc2500-1989.ini --maneuver 1 --no-correction > fig6b.csv\n");
+}
+
+typedef struct sim_out {
+    FILE *f;
+    int every;
+    long k;
+} sim_out;
+
+static int sim_sink(void *ctx, const zmp_sim_sample *s)
+{
+    sim_out *o = ctx;
+    if (o->f && o->k++ % o->every == 0)
+        fprintf(o->f, "%.6f,%.9g,%.9g,%.9g,%s\n", s->t, s->steer, s->yzmp_now,
+                s->yzmp_preview, cli_guard_state_name(s->state));
+    return 0;
+}
+
+int cmd_sim(int argc, char **argv)
+{
+    static const struct option opts[] = {
+        COMMON_OPTS,
+        { "maneuver", required_argument, 0, OPT_MANEUVER },
+        { "amplitude", required_argument, 0, OPT_AMPLITUDE },
+        { "frequency", required_argument, 0, OPT_FREQUENCY },
+        { "preview", required_argument, 0, OPT_PREVIEW },
+        { "no-correction", no_argument, 0, OPT_NOCORR },
+        { "correction-duration", required_argument, 0, OPT_CORRDUR },
+        { "every", required_argument, 0, OPT_EVERY },
+        { "format", required_argument, 0, OPT_FORMAT },
+        { 0, 0, 0, 0 } };
+    scen_opts so;
+    scen_defaults(&so);
+    const char *man = NULL, *format = "csv";
+    double amp = NAN, freq = NAN, preview = 0.33, corr = 0.0;
+    int nocorr = 0, every = 1, o, r;
+    optind = 1;
+    while ((o = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+        if ((r = scen_opt("sim", o, &so)) == 2)
+            return 2;
+        if (r)
+            continue;
+        switch (o) {
+        case OPT_MANEUVER: man = optarg; break;
+        case OPT_AMPLITUDE: if (cli_number("sim", "--amplitude", optarg, &amp)) return 2; break;
+        case OPT_FREQUENCY: if (cli_number("sim", "--frequency", optarg, &freq)) return 2; break;
+        case OPT_PREVIEW: if (cli_number("sim", "--preview", optarg, &preview)) return 2; break;
+        case OPT_CORRDUR: if (cli_number("sim", "--correction-duration", optarg, &corr)) return 2; break;
+        case OPT_EVERY: if (cli_int("sim", "--every", optarg, &every) || every < 1) return 2; break;
+        case OPT_NOCORR: nocorr = 1; break;
+        case OPT_FORMAT: format = optarg; break;
+        case 'h': sim_help(stdout); return 0;
+        default: return cli_usage_error("sim", "bad option");
+        }
+    }
+    if (!man)
+        return cli_usage_error("sim", "--maneuver is required");
+    zmp_sim_config c;
+    zmp_sim_config_default(&c);
+    if (scen_build("sim", &so, so.speed, &c.scn))
+        return 2;
+    zmp_profile_kind pk;
+    c.strategy = ZMP_STRATEGY_RETURN;
+    if (!strcmp(man, "none")) {
+        pk = ZMP_PROFILE_NONE;
+        c.strategy = ZMP_STRATEGY_NONE;
+    } else if (!strcmp(man, "1")) {
+        pk = ZMP_PROFILE_EVASIVE;
+    } else if (!strcmp(man, "2")) {
+        pk = ZMP_PROFILE_EVASIVE;
+        c.strategy = ZMP_STRATEGY_COUNTER;
+    } else if (!strcmp(man, "fishhook")) {
+        pk = ZMP_PROFILE_FISHHOOK;
+    } else if (!strcmp(man, "sine-dwell")) {
+        pk = ZMP_PROFILE_SINE_DWELL;
+    } else {
+        return cli_usage_error("sim", "--maneuver is none, 1, 2, fishhook or sine-dwell");
+    }
+    zmp_profile_default(&c.driver, pk);
+    if (!isnan(amp))
+        c.driver.amplitude = amp * CLI_DEG;
+    if (!isnan(freq)) {
+        if (!(freq > 0.0))
+            return cli_usage_error("sim", "--frequency must be positive");
+        c.driver.frequency = freq;
+    }
+    if (nocorr)
+        c.strategy = ZMP_STRATEGY_NONE;
+    if (!(preview >= 0.0))
+        return cli_usage_error("sim", "--preview must be >= 0");
+    c.preview = preview;
+    c.correction_duration = corr;
+    const int csv = !strcmp(format, "csv");
+    if (!csv && strcmp(format, "summary"))
+        return cli_usage_error("sim", "--format is csv or summary");
+    zmp_vehicle v;
+    if (cli_vehicle("sim", so.vehicle, &v))
+        return 1;
+    sim_out out = { csv ? stdout : NULL, every, 0 };
+    if (csv)
+        printf("t_s,steer_rad,yzmp_now,yzmp_preview,state\n");
+    zmp_sim_summary s;
+    int rc = zmp_simulate(&v, &c, sim_sink, &out, &s);
+    if (rc)
+        return cli_error("sim", "%s", zmp_strerror(rc));
+    FILE *sf = csv ? stderr : stdout;
+    fprintf(sf, "peak |yZMP| %.4f at t = %.3f s (max %+.4f, min %+.4f); ", s.peak_now, s.t_peak,
+            s.peak_pos, s.peak_neg);
+    if (s.t_trigger >= 0.0)
+        fprintf(sf, "correction triggered at t = %.3f s; ", s.t_trigger);
+    else
+        fprintf(sf, "no correction; ");
+    if (s.t_lift >= 0.0)
+        fprintf(sf, "wheel lift at t = %.3f s\n", s.t_lift);
+    else
+        fprintf(sf, "no wheel lift\n");
+    return 0;
+}
+
+/* ---- sweep -------------------------------------------------------------- */
+
+static void sweep_help(FILE *f)
+{
+    fprintf(f,
+        "usage: zmp sweep --vehicle FILE --maneuver 1|2 --amplitude LIST --frequency LIST\n"
+        "                 [--speed LIST] [--jobs N] [--format csv|json] [--method linear|bisect]\n"
+        "                 [--max-preview S] [...]\n"
+        "\n"
+        "Minimum preview (section 4): for each cell, the smallest preview on a 0.01 s\n"
+        "lattice for which the corrected manoeuvre keeps |normalised current yZMP|\n"
+        "below 0.98.  LIST is A:B:STEP (inclusive) or a,b,c.  Status per cell: found,\n"
+        "no_rollover (the uncorrected manoeuvre never reaches 1) or not_preventable\n"
+        "(no preview up to --max-preview suffices).\n"
+        "CSV columns: maneuver,speed_mps,bank_deg,amplitude_deg,frequency_hz,\n"
+        "             min_preview_s,status,peak_uncorrected,peak_at_min_preview\n"
+        "\n"
+        "  --speed LIST       speeds, m/s (default 26.8)\n"
+        "  --jobs N           threads (default: every core)\n"
+        "  --method M         linear: the paper's scan (default); bisect: same lattice\n"
+        "  --max-preview S    largest preview tried (default 1.5)\n"
+        COMMON_HELP
+        "\n"
+        "examples:\n"
+        "  zmp sweep --vehicle vehicles/gmc2500-1989.ini --maneuver 1 --amplitude -8.5 \\\n"
+        "            --frequency 0.55\n"
+        "  zmp sweep --vehicle vehicles/gmc2500-1989.ini --maneuver 1 \\\n"
+        "            --amplitude -24:-2:1 --frequency 0.15:1.2:0.025 > fig8.csv\n");
+}
+
+typedef struct sweep_job {
+    const zmp_vehicle *v;
+    const scen_opts *so;
+    zmp_search_config sc;
+    const cli_list *amps, *freqs, *speeds;
+    zmp_search_result *res;
+    int *err;
+    long total;
+    atomic_long next;
+    atomic_long done;
+} sweep_job;
+
+static void *sweep_worker(void *arg)
+{
+    sweep_job *j = arg;
+    zmp_search_ctx *ctx = malloc(sizeof *ctx);
+    if (!ctx)
+        return NULL;
+    int speed_ready = -1;
+    const long per_speed = (long)j->amps->n * j->freqs->n;
+    for (;;) {
+        const long i = atomic_fetch_add(&j->next, 1);
+        if (i >= j->total)
+            break;
+        const int si = (int)(i / per_speed);
+        const int ai = (int)(i % per_speed / j->freqs->n);
+        const int fi = (int)(i % j->freqs->n);
+        int rc = ZMP_OK;
+        if (si != speed_ready) {
+            zmp_scenario s;
+            scen_build("sweep", j->so, j->speeds->v[si], &s);
+            rc = zmp_search_init(ctx, j->v, &s, &j->sc);
+            speed_ready = rc == ZMP_OK ? si : -1;
+        }
+        if (rc == ZMP_OK)
+            rc = zmp_search_cell(ctx, j->amps->v[ai] * CLI_DEG, j->freqs->v[fi], &j->res[i]);
+        j->err[i] = rc;
+        atomic_fetch_add(&j->done, 1);
+    }
+    free(ctx);
+    return NULL;
+}
+
+static const char *status_name(zmp_search_status s)
+{
+    switch (s) {
+    case ZMP_SEARCH_FOUND: return "found";
+    case ZMP_SEARCH_NO_ROLLOVER: return "no_rollover";
+    case ZMP_SEARCH_NOT_PREVENTABLE: return "not_preventable";
+    }
+    return "?";
+}
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+int cmd_sweep(int argc, char **argv)
+{
+    static const struct option opts[] = {
+        COMMON_OPTS,
+        { "maneuver", required_argument, 0, OPT_MANEUVER },
+        { "amplitude", required_argument, 0, OPT_AMPLITUDE },
+        { "frequency", required_argument, 0, OPT_FREQUENCY },
+        { "jobs", required_argument, 0, OPT_JOBS },
+        { "format", required_argument, 0, OPT_FORMAT },
+        { "method", required_argument, 0, OPT_METHOD },
+        { "max-preview", required_argument, 0, OPT_MAXPREV },
+        { 0, 0, 0, 0 } };
+    scen_opts so;
+    scen_defaults(&so);
+    const char *man = NULL, *format = "csv", *amp_s = NULL, *freq_s = NULL, *speed_s = NULL;
+    int jobs = (int)sysconf(_SC_NPROCESSORS_ONLN), o, r;
+    zmp_search_config sc;
+    zmp_search_config_default(&sc);
+    optind = 1;
+    while ((o = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+        if (o == OPT_SPEED) {
+            speed_s = optarg;
+            continue;
+        }
+        if ((r = scen_opt("sweep", o, &so)) == 2)
+            return 2;
+        if (r)
+            continue;
+        switch (o) {
+        case OPT_MANEUVER: man = optarg; break;
+        case OPT_AMPLITUDE: amp_s = optarg; break;
+        case OPT_FREQUENCY: freq_s = optarg; break;
+        case OPT_JOBS: if (cli_int("sweep", "--jobs", optarg, &jobs) || jobs < 1) return 2; break;
+        case OPT_FORMAT: format = optarg; break;
+        case OPT_METHOD:
+            if (!strcmp(optarg, "linear")) sc.method = ZMP_SEARCH_LINEAR;
+            else if (!strcmp(optarg, "bisect")) sc.method = ZMP_SEARCH_BISECT;
+            else return cli_usage_error("sweep", "--method is linear or bisect");
+            break;
+        case 'h': sweep_help(stdout); return 0;
+        default: return cli_usage_error("sweep", "bad option");
+        }
+    }
+    if (!man || (strcmp(man, "1") && strcmp(man, "2")))
+        return cli_usage_error("sweep", "--maneuver 1 or 2 is required");
+    if (!amp_s || !freq_s)
+        return cli_usage_error("sweep", "--amplitude and --frequency are required");
+    sc.maneuver = man[0] == '2' ? ZMP_MANEUVER_COUNTER : ZMP_MANEUVER_RETURN;
+    sc.preview_max = so.max_preview;
+    const int json = !strcmp(format, "json");
+    if (!json && strcmp(format, "csv"))
+        return cli_usage_error("sweep", "--format is csv or json");
+    static cli_list amps, freqs, speeds;
+    if (cli_list_parse("sweep", "--amplitude", amp_s, &amps) ||
+        cli_list_parse("sweep", "--frequency", freq_s, &freqs) ||
+        cli_list_parse("sweep", "--speed", speed_s ? speed_s : "26.8", &speeds))
+        return 2;
+    for (int i = 0; i < freqs.n; i++)
+        if (!(freqs.v[i] > 0.0))
+            return cli_usage_error("sweep", "--frequency values must be positive");
+    for (int i = 0; i < speeds.n; i++)
+        if (!(speeds.v[i] > 0.0))
+            return cli_usage_error("sweep", "--speed values must be positive");
+    zmp_vehicle v;
+    if (cli_vehicle("sweep", so.vehicle, &v))
+        return 1;
+    zmp_scenario probe;
+    if (scen_build("sweep", &so, speeds.v[0], &probe))
+        return 2;
+
+    sweep_job j;
+    memset(&j, 0, sizeof j);
+    j.v = &v;
+    j.so = &so;
+    j.sc = sc;
+    j.amps = &amps;
+    j.freqs = &freqs;
+    j.speeds = &speeds;
+    j.total = (long)amps.n * freqs.n * speeds.n;
+    j.res = calloc((size_t)j.total, sizeof *j.res);
+    j.err = calloc((size_t)j.total, sizeof *j.err);
+    if (!j.res || !j.err) {
+        free(j.res);
+        free(j.err);
+        return cli_error("sweep", "out of memory");
+    }
+    atomic_init(&j.next, 0);
+    atomic_init(&j.done, 0);
+    if (jobs > j.total)
+        jobs = (int)j.total;
+    pthread_t th[256];
+    if (jobs > 256)
+        jobs = 256;
+    const double t0 = now_s();
+    int started = 0;
+    for (int i = 0; i < jobs; i++)
+        if (pthread_create(&th[started], NULL, sweep_worker, &j) == 0)
+            started++;
+    if (started == 0)
+        sweep_worker(&j);
+    const int tty = isatty(2);
+    while (tty && atomic_load(&j.done) < j.total) {
+        const long d = atomic_load(&j.done);
+        const int w = 40, fill = (int)(w * d / j.total);
+        fprintf(stderr, "\r[%.*s%*s] %ld/%ld cells", fill,
+                "########################################", w - fill, "", d, j.total);
+        struct timespec ts = { 0, 100000000 };
+        nanosleep(&ts, NULL);
+    }
+    for (int i = 0; i < started; i++)
+        pthread_join(th[i], NULL);
+    const double wall = now_s() - t0;
+    if (tty)
+        fprintf(stderr, "\r%*s\r", 70, "");
+
+    int failed = 0;
+    if (json)
+        printf("[\n");
+    else
+        printf("maneuver,speed_mps,bank_deg,amplitude_deg,frequency_hz,min_preview_s,status,"
+               "peak_uncorrected,peak_at_min_preview\n");
+    for (long i = 0; i < j.total; i++) {
+        const long per_speed = (long)amps.n * freqs.n;
+        const double U = speeds.v[i / per_speed];
+        const double A = amps.v[i % per_speed / freqs.n], F = freqs.v[i % freqs.n];
+        if (j.err[i]) {
+            fprintf(stderr, "zmp sweep: cell (%g m/s, %g deg, %g Hz): %s\n", U, A, F,
+                    zmp_strerror(j.err[i]));
+            failed = 1;
+            continue;
+        }
+        const zmp_search_result *res = &j.res[i];
+        const int found = res->status == ZMP_SEARCH_FOUND;
+        if (json) {
+            printf("  {\"maneuver\": %s, \"speed_mps\": %.10g, \"bank_deg\": %.10g, "
+                   "\"amplitude_deg\": %.10g, \"frequency_hz\": %.10g, ",
+                   man, U, so.bank_deg, A, F);
+            if (found)
+                printf("\"min_preview_s\": %.2f, ", res->min_preview);
+            else
+                printf("\"min_preview_s\": null, ");
+            printf("\"status\": \"%s\", \"peak_uncorrected\": %.6f, ", status_name(res->status),
+                   res->peak_uncorrected);
+            if (found)
+                printf("\"peak_at_min_preview\": %.6f}", res->peak_at_min_preview);
+            else
+                printf("\"peak_at_min_preview\": null}");
+            printf("%s\n", i + 1 < j.total ? "," : "");
+        } else {
+            printf("%s,%.10g,%.10g,%.10g,%.10g,", man, U, so.bank_deg, A, F);
+            if (found)
+                printf("%.2f", res->min_preview);
+            printf(",%s,%.6f,", status_name(res->status), res->peak_uncorrected);
+            if (found)
+                printf("%.6f", res->peak_at_min_preview);
+            printf("\n");
+        }
+    }
+    if (json)
+        printf("]\n");
+    fprintf(stderr, "zmp sweep: %ld cells in %.3f s on %d threads (%.0f cells/s)\n", j.total,
+            wall, started ? started : 1, j.total / wall);
+    free(j.res);
+    free(j.err);
+    return failed;
+}
+
+/* ---- peaks -------------------------------------------------------------- */
+
+static void peaks_help(FILE *f)
+{
+    fprintf(f,
+        "usage: zmp peaks --vehicle FILE --maneuver 1|2 --amplitude DEG --frequency HZ\n"
+        "                 [--max-preview S] [...]\n"
+        "\n"
+        "Peak |normalised current yZMP| of the corrected run at every preview on the\n"
+        "0.01 s lattice (the paper's Figs. 5 and 11).  CSV: preview_s,peak_now\n"
+        COMMON_HELP
+        "\n"
+        "example:\n"
+        "  zmp peaks --vehicle vehicles/gmc2500-1989.ini --maneuver 1 --amplitude -8.5 \\\n"
+        "            --frequency 0.55 --max-preview 0.6\n");
+}
+
+int cmd_peaks(int argc, char **argv)
+{
+    static const struct option opts[] = {
+        COMMON_OPTS,
+        { "maneuver", required_argument, 0, OPT_MANEUVER },
+        { "amplitude", required_argument, 0, OPT_AMPLITUDE },
+        { "frequency", required_argument, 0, OPT_FREQUENCY },
+        { "max-preview", required_argument, 0, OPT_MAXPREV },
+        { 0, 0, 0, 0 } };
+    scen_opts so;
+    scen_defaults(&so);
+    so.max_preview = 1.0;
+    const char *man = NULL;
+    double amp = -8.5, freq = 0.55;
+    int o, r;
+    optind = 1;
+    while ((o = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+        if ((r = scen_opt("peaks", o, &so)) == 2)
+            return 2;
+        if (r)
+            continue;
+        switch (o) {
+        case OPT_MANEUVER: man = optarg; break;
+        case OPT_AMPLITUDE: if (cli_number("peaks", "--amplitude", optarg, &amp)) return 2; break;
+        case OPT_FREQUENCY: if (cli_number("peaks", "--frequency", optarg, &freq)) return 2; break;
+        case 'h': peaks_help(stdout); return 0;
+        default: return cli_usage_error("peaks", "bad option");
+        }
+    }
+    if (!man || (strcmp(man, "1") && strcmp(man, "2")))
+        return cli_usage_error("peaks", "--maneuver 1 or 2 is required");
+    if (!(freq > 0.0))
+        return cli_usage_error("peaks", "--frequency must be positive");
+    zmp_vehicle v;
+    if (cli_vehicle("peaks", so.vehicle, &v))
+        return 1;
+    zmp_scenario s;
+    if (scen_build("peaks", &so, so.speed, &s))
+        return 2;
+    zmp_search_config sc;
+    zmp_search_config_default(&sc);
+    sc.maneuver = man[0] == '2' ? ZMP_MANEUVER_COUNTER : ZMP_MANEUVER_RETURN;
+    sc.preview_max = so.max_preview;
+    zmp_search_ctx *ctx = malloc(sizeof *ctx);
+    if (!ctx)
+        return cli_error("peaks", "out of memory");
+    int rc = zmp_search_init(ctx, &v, &s, &sc);
+    double peaks[ZMP_SIM_MAX_PREVIEWS];
+    if (rc == ZMP_OK)
+        rc = zmp_search_peaks(ctx, amp * CLI_DEG, freq, peaks, ctx->nprev);
+    if (rc) {
+        free(ctx);
+        return cli_error("peaks", "%s", zmp_strerror(rc));
+    }
+    printf("preview_s,peak_now\n");
+    for (int p = 0; p < ctx->nprev; p++)
+        printf("%.2f,%.6f\n", p * sc.preview_step, peaks[p]);
+    free(ctx);
+    return 0;
+}

@@ -16,16 +16,20 @@ want_modules=(virtio_pci 9pnet_virtio 9p overlay virtio_console virtio_rng
               can_dev vcan can can_raw can_bcm)
 
 log() { echo "vcan-run: $*" >&2; }
+trap 'log "prepare.sh failed at line $LINENO: $BASH_COMMAND"' ERR
 
 exec 9> "$vmdir/.lock"
 flock 9
 
 SUDO=""
 [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+# As root, apt would warn that its sandbox user cannot write our cache.
+apt_dl=(apt-get download -q)
+[ "$(id -u)" -ne 0 ] || apt_dl+=(-o APT::Sandbox::User=root)
 
 resolve_kernel_pkg() {
     apt-cache depends linux-image-amd64 2>/dev/null |
-        awk '/Depends: linux-image-[0-9]/ { print $2; exit }'
+        awk '/Depends: linux-image-[0-9]/ { print $2; exit }' || true
 }
 
 fetch_kernel() {
@@ -34,12 +38,12 @@ fetch_kernel() {
     dl="$vmdir/download"
     rm -rf "$dl"
     mkdir -p "$dl"
-    if [ -z "$pkg" ] || ! (cd "$dl" && apt-get download -q "$pkg" >/dev/null 2>&1); then
+    if [ -z "$pkg" ] || ! (cd "$dl" && "${apt_dl[@]}" "$pkg" >/dev/null 2>&1); then
         log "apt metadata missing or stale; running apt-get update once"
         $SUDO apt-get update -qq >&2
         pkg=$(resolve_kernel_pkg)
         [ -n "$pkg" ] || { log "cannot resolve linux-image-amd64 to a kernel package"; return 1; }
-        (cd "$dl" && apt-get download -q "$pkg" >&2) ||
+        (cd "$dl" && "${apt_dl[@]}" "$pkg" >&2) ||
             { log "apt-get download $pkg failed"; return 1; }
     fi
     log "extracting $pkg"

@@ -1,0 +1,329 @@
+/*
+ * app.c - zmpd's event loop (candump's skeleton: epoll, signalfd, timerfd,
+ * kernel timestamps) and its offline replay.
+ */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/epoll.h>
+#include <sys/signalfd.h>
+#include <sys/timerfd.h>
+#include <time.h>
+#include <unistd.h>
+#include "app.h"
+#include "log.h"
+
+enum { EV_CAN = 1, EV_SIG, EV_TICK, EV_RETRY };
+
+static int64_t realtime_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+static int sink_can(void *ctx, const zmpd_frame *f)
+{
+    return zmpd_can_write(ctx, f);
+}
+
+int zmpd_app_init(zmpd_app *a, const zmpd_config *c, char *err, size_t errlen)
+{
+    memset(a, 0, sizeof *a);
+    a->epfd = a->sigfd = a->tick_fd = a->retry_fd = -1;
+    a->cfg = *c;
+    a->clock = realtime_ns;
+    const uint32_t ids[ZMPD_IN_COUNT] = {
+        zmpd_input_id(ZMPD_IN_STEERING), zmpd_input_id(ZMPD_IN_SPEED),
+        zmpd_input_id(ZMPD_IN_IMU), zmpd_input_id(ZMPD_IN_ATTITUDE),
+        zmpd_input_id(ZMPD_IN_ROAD)
+    };
+    if (zmpd_can_init(&a->can, a->cfg.interface, ids, ZMPD_IN_COUNT) < 0) {
+        snprintf(err, errlen, "bad interface name '%s'", a->cfg.interface);
+        return -1;
+    }
+    if (zmpd_model_build(&a->model[0], &a->cfg, err, errlen) < 0)
+        return -1;
+    zmpd_sink sink = { sink_can, &a->can };
+    if (zmpd_monitor_init(&a->mon, &a->cfg, &a->model[0], sink) < 0) {
+        snprintf(err, errlen, "bad guard or timing settings");
+        zmpd_model_free(&a->model[0]);
+        return -1;
+    }
+    a->running = 1;
+    return 0;
+}
+
+static int ep_add(zmpd_app *a, int fd, uint32_t tag)
+{
+    struct epoll_event ev = { .events = EPOLLIN, .data.u32 = tag };
+    return epoll_ctl(a->epfd, EPOLL_CTL_ADD, fd, &ev);
+}
+
+static void arm(int fd, int64_t first_ns, int64_t period_ns)
+{
+    struct itimerspec its = {
+        .it_value = { (time_t)(first_ns / 1000000000), (long)(first_ns % 1000000000) },
+        .it_interval = { (time_t)(period_ns / 1000000000), (long)(period_ns % 1000000000) },
+    };
+    timerfd_settime(fd, 0, &its, NULL);
+}
+
+static void try_open(zmpd_app *a)
+{
+    int r = zmpd_can_open(&a->can);
+    if (r == 0 && ep_add(a, a->can.fd, EV_CAN) < 0) {
+        r = -errno;
+        zmpd_can_close(&a->can);
+    }
+    if (r == 0) {
+        a->link_up = 1;
+        a->last_open_err = 0;
+        arm(a->retry_fd, 0, 0);
+        zmpd_log(ZMPD_LOG_NOTICE, "listening on %s", a->cfg.interface);
+        return;
+    }
+    if (r != a->last_open_err)
+        zmpd_log(ZMPD_LOG_WARNING, "cannot open %s: %s; retrying every second",
+                 a->cfg.interface, strerror(-r));
+    a->last_open_err = r;
+    arm(a->retry_fd, 1000000000, 1000000000);
+}
+
+int zmpd_app_setup(zmpd_app *a, char *err, size_t errlen)
+{
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGINT);
+    sigaddset(&set, SIGTERM);
+    sigaddset(&set, SIGHUP);
+    sigaddset(&set, SIGUSR1);
+    if (sigprocmask(SIG_BLOCK, &set, NULL) < 0) {
+        snprintf(err, errlen, "sigprocmask: %s", strerror(errno));
+        return -1;
+    }
+    signal(SIGPIPE, SIG_IGN);
+    a->epfd = epoll_create1(EPOLL_CLOEXEC);
+    a->sigfd = signalfd(-1, &set, SFD_NONBLOCK | SFD_CLOEXEC);
+    a->tick_fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+    a->retry_fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+    if (a->epfd < 0 || a->sigfd < 0 || a->tick_fd < 0 || a->retry_fd < 0 ||
+        ep_add(a, a->sigfd, EV_SIG) < 0 || ep_add(a, a->tick_fd, EV_TICK) < 0 ||
+        ep_add(a, a->retry_fd, EV_RETRY) < 0) {
+        snprintf(err, errlen, "event loop set-up: %s", strerror(errno));
+        return -1;
+    }
+    /* Supervision runs at the IMU period: a lost IMU is reported within
+     * one period of its deadline. */
+    arm(a->tick_fd, a->mon.period_ns, a->mon.period_ns);
+    zmpd_monitor_advance(&a->mon, a->clock());
+    try_open(a);
+    return 0;
+}
+
+static void link_lost(zmpd_app *a, int err)
+{
+    if (a->can.fd >= 0)
+        epoll_ctl(a->epfd, EPOLL_CTL_DEL, a->can.fd, NULL);
+    zmpd_can_close(&a->can);
+    a->link_up = 0;
+    a->last_open_err = 0;
+    zmpd_monitor_link_lost(&a->mon, a->clock(), err);
+    arm(a->retry_fd, 1000000000, 1000000000);
+}
+
+int zmpd_pump(zmpd_source src, zmpd_monitor *m, int max)
+{
+    zmpd_frame f;
+    int r = 0;
+    for (int n = 0; max == 0 || n < max; n++) {
+        r = src.read(src.ctx, &f);
+        if (r != 1)
+            break;
+        zmpd_monitor_frame(m, &f);
+    }
+    return r;
+}
+
+void zmpd_app_on_can(zmpd_app *a)
+{
+    if (!a->link_up)
+        return;
+    zmpd_source src = { zmpd_can_read, &a->can };
+    int r = zmpd_pump(src, &a->mon, ZMPD_RX_BATCH);
+    zmpd_monitor_kernel_drops(&a->mon, a->clock(), zmpd_can_take_drops(&a->can));
+    if (r < 0)
+        link_lost(a, r < -1 ? r : -ENODEV);
+}
+
+static void drain(int fd)
+{
+    uint64_t n;
+    while (read(fd, &n, sizeof n) == (ssize_t)sizeof n)
+        ;
+}
+
+void zmpd_app_on_tick(zmpd_app *a)
+{
+    drain(a->tick_fd);
+    zmpd_monitor_advance(&a->mon, a->clock());
+}
+
+void zmpd_app_on_retry(zmpd_app *a)
+{
+    drain(a->retry_fd);
+    if (!a->link_up)
+        try_open(a);
+}
+
+int zmpd_app_reload(zmpd_app *a)
+{
+    char err[512];
+    int next = 1 - a->cur;
+    zmpd_log(ZMPD_LOG_NOTICE, "reloading %s", a->cfg.vehicle);
+    if (zmpd_model_build(&a->model[next], &a->cfg, err, sizeof err) < 0) {
+        zmpd_log(ZMPD_LOG_ERR, "reload failed, keeping the previous vehicle: %s", err);
+        return -1;
+    }
+    zmpd_monitor_set_model(&a->mon, &a->model[next]);
+    zmpd_model_free(&a->model[a->cur]);
+    a->cur = next;
+    zmpd_log(ZMPD_LOG_NOTICE, "vehicle '%s' loaded: tables %zu bytes, gains %zu bytes",
+             a->model[next].vehicle.name, a->model[next].table.bytes,
+             a->model[next].gains.bytes);
+    return 0;
+}
+
+void zmpd_app_on_signal(zmpd_app *a, int signo)
+{
+    switch (signo) {
+    case SIGINT:
+    case SIGTERM:
+        zmpd_log(ZMPD_LOG_NOTICE, "signal %d: exiting", signo);
+        a->running = 0;
+        a->exit_code = 128 + signo;
+        break;
+    case SIGHUP:
+        zmpd_app_reload(a);
+        break;
+    case SIGUSR1:
+        zmpd_monitor_log_stats(&a->mon);
+        break;
+    default:
+        break;
+    }
+}
+
+static void on_sigfd(zmpd_app *a)
+{
+    struct signalfd_siginfo si;
+    while (read(a->sigfd, &si, sizeof si) == (ssize_t)sizeof si)
+        zmpd_app_on_signal(a, (int)si.ssi_signo);
+}
+
+int zmpd_app_run(zmpd_app *a)
+{
+    struct epoll_event ev[8];
+    while (a->running) {
+        int n = epoll_wait(a->epfd, ev, 8, -1);
+        if (n < 0) {
+            if (errno == EINTR)
+                continue;
+            zmpd_log(ZMPD_LOG_ERR, "epoll_wait: %s", strerror(errno));
+            return 1;
+        }
+        /* Frames first: a timer tick must not call an input stale whose
+         * frames are waiting in the socket. */
+        for (int i = 0; i < n; i++)
+            if (ev[i].data.u32 == EV_CAN)
+                zmpd_app_on_can(a);
+        for (int i = 0; i < n; i++) {
+            switch (ev[i].data.u32) {
+            case EV_SIG: on_sigfd(a); break;
+            case EV_TICK: zmpd_app_on_tick(a); break;
+            case EV_RETRY: zmpd_app_on_retry(a); break;
+            default: break;
+            }
+        }
+    }
+    return a->exit_code;
+}
+
+void zmpd_app_free(zmpd_app *a)
+{
+    zmpd_can_close(&a->can);
+    int *fds[] = { &a->epfd, &a->sigfd, &a->tick_fd, &a->retry_fd };
+    for (size_t i = 0; i < sizeof fds / sizeof fds[0]; i++) {
+        if (*fds[i] >= 0)
+            close(*fds[i]);
+        *fds[i] = -1;
+    }
+    zmpd_model_free(&a->model[0]);
+    zmpd_model_free(&a->model[1]);
+}
+
+/* ---- offline -------------------------------------------------------------- */
+/* Static: the replay needs no allocation beyond the model, and the log
+ * buffers are too big for a small stack. */
+static zmpd_logsrc replay_src;
+static char replay_outbuf[1 << 16];
+
+int zmpd_replay(const zmpd_config *c, const char *in, const char *out,
+                int stats, char *err, size_t errlen)
+{
+    int fd = 0;
+    if (strcmp(in, "-") != 0) {
+        fd = open(in, O_RDONLY | O_CLOEXEC);
+        if (fd < 0) {
+            snprintf(err, errlen, "%s: %s", in, strerror(errno));
+            return -1;
+        }
+    }
+    FILE *fp = stdout;
+    if (out && strcmp(out, "-") != 0) {
+        fp = fopen(out, "w");
+        if (!fp) {
+            snprintf(err, errlen, "%s: %s", out, strerror(errno));
+            if (fd > 0)
+                close(fd);
+            return -1;
+        }
+    }
+    setvbuf(fp, replay_outbuf, _IOFBF, sizeof replay_outbuf);
+
+    static zmpd_model model;
+    static zmpd_monitor mon;
+    static zmpd_logsink sink;
+    int rc = -1;
+    if (zmpd_model_build(&model, c, err, errlen) < 0)
+        goto done;
+    zmpd_logsink_init(&sink, fp, c->interface);
+    zmpd_sink s = { zmpd_logsink_write, &sink };
+    if (zmpd_monitor_init(&mon, c, &model, s) < 0) {
+        snprintf(err, errlen, "bad guard or timing settings");
+        goto done;
+    }
+    zmpd_logsrc_init(&replay_src, fd);
+    zmpd_source src = { zmpd_logsrc_read, &replay_src };
+    zmpd_pump(src, &mon, 0);
+    if (replay_src.bad_lines)
+        zmpd_log(ZMPD_LOG_WARNING, "%s: %lu of %lu lines are not candump -L frames",
+                 in, replay_src.bad_lines, replay_src.lineno);
+    if (stats)
+        zmpd_monitor_log_stats(&mon);
+    rc = 0;
+    if (fflush(fp) != 0) {
+        snprintf(err, errlen, "%s: %s", out ? out : "stdout", strerror(errno));
+        rc = -1;
+    }
+done:
+    zmpd_model_free(&model);
+    if (fp != stdout)
+        fclose(fp);
+    if (fd > 0)
+        close(fd);
+    return rc;
+}

@@ -1,0 +1,477 @@
+/*
+ * bus.c - CAN_RAW socket and candump -L log, as frame sources and sinks.
+ */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <net/if.h>
+#include <string.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <sys/uio.h>
+#include <time.h>
+#include <unistd.h>
+#include <linux/can.h>
+#include <linux/can/error.h>
+#include <linux/can/raw.h>
+#include "bus.h"
+
+_Static_assert(ZMPD_IFNAME_MAX == IFNAMSIZ, "interface names are IFNAMSIZ long");
+_Static_assert(ZMPD_LOG_LINE_MAX > 80, "a candump -L line of a classical frame fits");
+
+#ifndef SO_RXQ_OVFL
+#define SO_RXQ_OVFL 40
+#endif
+
+/* ---- CAN_RAW ------------------------------------------------------------ */
+int zmpd_can_init(zmpd_can *c, const char *ifname, const uint32_t *ids, int n_ids)
+{
+    if (!ifname || strlen(ifname) >= sizeof c->ifname || n_ids < 0 ||
+        n_ids > ZMPD_CAN_MAX_FILTERS)
+        return -EINVAL;
+    memset(c, 0, sizeof *c);
+    c->fd = -1;
+    memcpy(c->ifname, ifname, strlen(ifname) + 1);
+    for (int i = 0; i < n_ids; i++)
+        c->ids[i] = ids[i];
+    c->n_ids = n_ids;
+    return 0;
+}
+
+int zmpd_can_open(zmpd_can *c)
+{
+    if (c->fd >= 0)
+        return 0;
+    int fd = socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
+    if (fd < 0)
+        return -errno;
+    int err = 0;
+    struct ifreq ifr;
+    memset(&ifr, 0, sizeof ifr);
+    memcpy(ifr.ifr_name, c->ifname, strlen(c->ifname) + 1);
+    unsigned idx = if_nametoindex(c->ifname);
+    if (idx == 0) {
+        err = -ENODEV;
+        goto fail;
+    }
+    if (ioctl(fd, SIOCGIFFLAGS, &ifr) < 0) {
+        err = -errno;
+        goto fail;
+    }
+    if (!(ifr.ifr_flags & IFF_UP)) {
+        err = -ENETDOWN;
+        goto fail;
+    }
+
+    /* Exact standard-id data frames of our inputs only: a flood on other
+     * ids never wakes us up. */
+    struct can_filter flt[ZMPD_CAN_MAX_FILTERS];
+    for (int i = 0; i < c->n_ids; i++) {
+        flt[i].can_id = c->ids[i];
+        flt[i].can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG;
+    }
+    can_err_mask_t emask = CAN_ERR_MASK;
+    int one = 1;
+    if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, flt,
+                   (socklen_t)(sizeof flt[0] * (size_t)c->n_ids)) < 0 ||
+        setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &emask, sizeof emask) < 0 ||
+        setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one) < 0 ||
+        setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) < 0) {
+        err = -errno;
+        goto fail;
+    }
+    struct sockaddr_can addr;
+    memset(&addr, 0, sizeof addr);
+    addr.can_family = AF_CAN;
+    addr.can_ifindex = (int)idx;
+    if (bind(fd, (struct sockaddr *)&addr, sizeof addr) < 0) {
+        err = -errno;
+        goto fail;
+    }
+    c->fd = fd;
+    c->ovfl_last = 0;
+    return 0;
+fail:
+    close(fd);
+    return err;
+}
+
+void zmpd_can_close(zmpd_can *c)
+{
+    if (c->fd >= 0)
+        close(c->fd);
+    c->fd = -1;
+}
+
+int zmpd_can_read(void *ctx, zmpd_frame *f)
+{
+    zmpd_can *c = ctx;
+    if (c->fd < 0)
+        return -EBADF;
+    struct can_frame cf;
+    struct iovec iov = { .iov_base = &cf, .iov_len = sizeof cf };
+    union {
+        char buf[CMSG_SPACE(sizeof(struct timespec)) + CMSG_SPACE(sizeof(uint32_t))];
+        struct cmsghdr align;
+    } ctrl;
+    struct msghdr msg;
+    memset(&msg, 0, sizeof msg);
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = ctrl.buf;
+    msg.msg_controllen = sizeof ctrl.buf;
+
+    ssize_t n;
+    do
+        n = recvmsg(c->fd, &msg, MSG_DONTWAIT);
+    while (n < 0 && errno == EINTR);
+    if (n < 0)
+        return (errno == EAGAIN || errno == EWOULDBLOCK) ? 0 : -errno;
+    if ((size_t)n < sizeof cf)
+        return 0;   /* not a classical frame: CAN FD is off, so never seen */
+
+    int64_t t = -1;
+    for (struct cmsghdr *cm = CMSG_FIRSTHDR(&msg); cm; cm = CMSG_NXTHDR(&msg, cm)) {
+        if (cm->cmsg_level != SOL_SOCKET)
+            continue;
+        if (cm->cmsg_type == SCM_TIMESTAMPNS &&
+            cm->cmsg_len >= CMSG_LEN(sizeof(struct timespec))) {
+            struct timespec ts;
+            memcpy(&ts, CMSG_DATA(cm), sizeof ts);
+            t = (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+        } else if (cm->cmsg_type == SO_RXQ_OVFL &&
+                   cm->cmsg_len >= CMSG_LEN(sizeof(uint32_t))) {
+            uint32_t ovfl;
+            memcpy(&ovfl, CMSG_DATA(cm), sizeof ovfl);
+            /* The kernel's count is cumulative per socket and wraps. */
+            c->drops += (uint32_t)(ovfl - c->ovfl_last);
+            c->ovfl_last = ovfl;
+        }
+    }
+    if (t < 0) {
+        struct timespec ts;
+        clock_gettime(CLOCK_REALTIME, &ts);
+        t = (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+    }
+    f->t_ns = t;
+    f->flags = 0;
+    if (cf.can_id & CAN_ERR_FLAG) {
+        f->flags |= ZMPD_FRAME_ERR;
+        f->id = cf.can_id & CAN_ERR_MASK;
+    } else if (cf.can_id & CAN_EFF_FLAG) {
+        f->flags |= ZMPD_FRAME_EFF;
+        f->id = cf.can_id & CAN_EFF_MASK;
+    } else {
+        f->id = cf.can_id & CAN_SFF_MASK;
+    }
+    if (cf.can_id & CAN_RTR_FLAG)
+        f->flags |= ZMPD_FRAME_RTR;
+    f->len = cf.len > 8 ? 8 : cf.len;
+    memcpy(f->data, cf.data, 8);
+    c->rx_frames++;
+    return 1;
+}
+
+int zmpd_can_write(void *ctx, const zmpd_frame *f)
+{
+    zmpd_can *c = ctx;
+    if (c->fd < 0)
+        return -ENETDOWN;
+    struct can_frame cf;
+    memset(&cf, 0, sizeof cf);
+    cf.can_id = f->id & CAN_SFF_MASK;
+    if (f->flags & ZMPD_FRAME_EFF)
+        cf.can_id = (f->id & CAN_EFF_MASK) | CAN_EFF_FLAG;
+    cf.len = f->len > 8 ? 8 : f->len;
+    memcpy(cf.data, f->data, cf.len);
+    ssize_t n;
+    do
+        n = send(c->fd, &cf, sizeof cf, MSG_DONTWAIT);
+    while (n < 0 && errno == EINTR);
+    if (n < 0)
+        return (errno == EAGAIN) ? -ENOBUFS : -errno;
+    c->tx_frames++;
+    return 0;
+}
+
+uint32_t zmpd_can_take_drops(zmpd_can *c)
+{
+    uint64_t d = c->drops;
+    c->drops = 0;
+    return d > UINT32_MAX ? UINT32_MAX : (uint32_t)d;
+}
+
+/* ---- candump -L lines ----------------------------------------------------- */
+static int hexval(char ch)
+{
+    if (ch >= '0' && ch <= '9')
+        return ch - '0';
+    if (ch >= 'a' && ch <= 'f')
+        return ch - 'a' + 10;
+    if (ch >= 'A' && ch <= 'F')
+        return ch - 'A' + 10;
+    return -1;
+}
+
+zmpd_parse zmpd_log_parse_line(const char *line, size_t len, zmpd_frame *f,
+                               char *ifname)
+{
+    const char *p = line, *end = line + len;
+    while (p < end && (*p == ' ' || *p == '\t'))
+        p++;
+    if (p == end || *p == '\n' || *p == '\r' || *p == '#')
+        return ZMPD_PARSE_SKIP;
+    if (*p++ != '(')
+        return ZMPD_PARSE_ERROR;
+
+    /* Seconds: at most 12 digits keeps the ns product far from overflow. */
+    int64_t sec = 0;
+    int nd = 0;
+    while (p < end && *p >= '0' && *p <= '9') {
+        if (++nd > 12)
+            return ZMPD_PARSE_ERROR;
+        sec = sec * 10 + (*p++ - '0');
+    }
+    if (nd == 0 || p == end || *p++ != '.')
+        return ZMPD_PARSE_ERROR;
+    int64_t frac = 0;
+    nd = 0;
+    while (p < end && *p >= '0' && *p <= '9') {
+        if (++nd > 9)
+            return ZMPD_PARSE_ERROR;
+        frac = frac * 10 + (*p++ - '0');
+    }
+    if (nd == 0 || p == end || *p++ != ')')
+        return ZMPD_PARSE_ERROR;
+    for (; nd < 9; nd++)
+        frac *= 10;
+
+    if (p == end || (*p != ' ' && *p != '\t'))
+        return ZMPD_PARSE_ERROR;
+    while (p < end && (*p == ' ' || *p == '\t'))
+        p++;
+    const char *ifs = p;
+    while (p < end && *p != ' ' && *p != '\t' && *p != '\n' && *p != '\r')
+        p++;
+    size_t iflen = (size_t)(p - ifs);
+    if (iflen == 0 || iflen >= ZMPD_IFNAME_MAX)
+        return ZMPD_PARSE_ERROR;
+    if (p == end || (*p != ' ' && *p != '\t'))
+        return ZMPD_PARSE_ERROR;
+    while (p < end && (*p == ' ' || *p == '\t'))
+        p++;
+
+    const char *ids = p;
+    uint32_t id = 0;
+    while (p < end && hexval(*p) >= 0) {
+        if (p - ids >= 8)
+            return ZMPD_PARSE_ERROR;
+        id = (id << 4) | (uint32_t)hexval(*p++);
+    }
+    size_t idlen = (size_t)(p - ids);
+    if (p == end || *p++ != '#')
+        return ZMPD_PARSE_ERROR;
+    zmpd_frame fr;
+    memset(&fr, 0, sizeof fr);
+    if (idlen == 3) {
+        if (id > CAN_SFF_MASK)
+            return ZMPD_PARSE_ERROR;
+    } else if (idlen == 8) {
+        if (id & CAN_ERR_FLAG) {
+            fr.flags |= ZMPD_FRAME_ERR;
+            id &= CAN_ERR_MASK;
+        } else {
+            fr.flags |= ZMPD_FRAME_EFF;
+            id &= CAN_EFF_MASK;
+        }
+    } else {
+        return ZMPD_PARSE_ERROR;
+    }
+    fr.id = id;
+
+    if (p < end && *p == '#')
+        return ZMPD_PARSE_SKIP;   /* CAN FD: not on this bus */
+    if (p < end && (*p == 'R' || *p == 'r')) {
+        p++;
+        fr.flags |= ZMPD_FRAME_RTR;
+        if (p < end && *p >= '0' && *p <= '8')
+            fr.len = (uint8_t)(*p++ - '0');
+    } else {
+        int n = 0;
+        while (p < end) {
+            if (*p == '.') {
+                p++;
+                continue;
+            }
+            int hi = hexval(*p);
+            if (hi < 0)
+                break;
+            if (p + 1 >= end || n >= 8)
+                return ZMPD_PARSE_ERROR;
+            int lo = hexval(p[1]);
+            if (lo < 0)
+                return ZMPD_PARSE_ERROR;
+            fr.data[n++] = (uint8_t)((hi << 4) | lo);
+            p += 2;
+        }
+        fr.len = (uint8_t)n;
+        /* "_X": len8_dlc of a classical frame with DLC > 8; the length
+         * stays 8. */
+        if (p + 1 < end && *p == '_' && hexval(p[1]) >= 0)
+            p += 2;
+    }
+    while (p < end && (*p == ' ' || *p == '\t' || *p == '\r' || *p == '\n'))
+        p++;
+    if (p != end)
+        return ZMPD_PARSE_ERROR;
+
+    fr.t_ns = sec * 1000000000 + frac;
+    *f = fr;
+    if (ifname) {
+        memcpy(ifname, ifs, iflen);
+        ifname[iflen] = '\0';
+    }
+    return ZMPD_PARSE_FRAME;
+}
+
+static char *put_dec(char *o, uint64_t v, int min_digits)
+{
+    char tmp[24];
+    int n = 0;
+    do {
+        tmp[n++] = (char)('0' + v % 10);
+        v /= 10;
+    } while (v);
+    while (n < min_digits)
+        tmp[n++] = '0';
+    while (n)
+        *o++ = tmp[--n];
+    return o;
+}
+
+static const char hexdig[] = "0123456789ABCDEF";
+
+size_t zmpd_log_format(const zmpd_frame *f, const char *ifname, char *out)
+{
+    char *o = out;
+    int64_t t = f->t_ns < 0 ? 0 : f->t_ns;
+    *o++ = '(';
+    o = put_dec(o, (uint64_t)(t / 1000000000), 10);
+    *o++ = '.';
+    o = put_dec(o, (uint64_t)(t % 1000000000 / 1000), 6);
+    *o++ = ')';
+    *o++ = ' ';
+    size_t il = strnlen(ifname, ZMPD_IFNAME_MAX - 1);
+    memcpy(o, ifname, il);
+    o += il;
+    *o++ = ' ';
+    uint32_t id = f->id;
+    int digits = 3;
+    if (f->flags & ZMPD_FRAME_ERR) {
+        id = (id & CAN_ERR_MASK) | CAN_ERR_FLAG;
+        digits = 8;
+    } else if (f->flags & ZMPD_FRAME_EFF) {
+        id &= CAN_EFF_MASK;
+        digits = 8;
+    } else {
+        id &= CAN_SFF_MASK;
+    }
+    for (int i = digits - 1; i >= 0; i--)
+        *o++ = hexdig[(id >> (4 * i)) & 0xf];
+    *o++ = '#';
+    if (f->flags & ZMPD_FRAME_RTR) {
+        *o++ = 'R';
+    } else {
+        unsigned n = f->len > 8 ? 8 : f->len;
+        for (unsigned i = 0; i < n; i++) {
+            *o++ = hexdig[f->data[i] >> 4];
+            *o++ = hexdig[f->data[i] & 0xf];
+        }
+    }
+    *o++ = '\n';
+    return (size_t)(o - out);
+}
+
+void zmpd_logsrc_init(zmpd_logsrc *s, int fd)
+{
+    s->fd = fd;
+    s->lineno = 0;
+    s->bad_lines = 0;
+    s->head = s->tail = 0;
+    s->eof = 0;
+}
+
+/* Refill: move the partial line to the front and read more. */
+static void logsrc_fill(zmpd_logsrc *s)
+{
+    if (s->head > 0) {
+        memmove(s->buf, s->buf + s->head, s->tail - s->head);
+        s->tail -= s->head;
+        s->head = 0;
+    }
+    while (!s->eof && s->tail < sizeof s->buf) {
+        ssize_t n = read(s->fd, s->buf + s->tail, sizeof s->buf - s->tail);
+        if (n < 0 && errno == EINTR)
+            continue;
+        if (n <= 0) {
+            s->eof = 1;
+            break;
+        }
+        s->tail += (size_t)n;
+        if (memchr(s->buf + s->tail - (size_t)n, '\n', (size_t)n))
+            break;
+    }
+}
+
+int zmpd_logsrc_read(void *ctx, zmpd_frame *f)
+{
+    zmpd_logsrc *s = ctx;
+    for (;;) {
+        char *start = s->buf + s->head;
+        char *nl = memchr(start, '\n', s->tail - s->head);
+        if (!nl) {
+            if (s->eof) {
+                if (s->head == s->tail)
+                    return -1;
+                nl = s->buf + s->tail;   /* last line without newline */
+            } else {
+                if (s->head == 0 && s->tail == sizeof s->buf) {
+                    /* A line longer than the buffer: not a log line. */
+                    s->bad_lines++;
+                    s->head = s->tail = 0;
+                }
+                logsrc_fill(s);
+                continue;
+            }
+        }
+        size_t len = (size_t)(nl - start);
+        s->head += len + (nl < s->buf + s->tail ? 1 : 0);
+        s->lineno++;
+        zmpd_parse r = len < ZMPD_LOG_LINE_MAX
+                     ? zmpd_log_parse_line(start, len, f, NULL)
+                     : ZMPD_PARSE_ERROR;
+        if (r == ZMPD_PARSE_FRAME)
+            return 1;
+        if (r == ZMPD_PARSE_ERROR)
+            s->bad_lines++;
+    }
+}
+
+void zmpd_logsink_init(zmpd_logsink *s, FILE *fp, const char *ifname)
+{
+    s->fp = fp;
+    s->frames = 0;
+    size_t n = strnlen(ifname, ZMPD_IFNAME_MAX - 1);
+    memcpy(s->ifname, ifname, n);
+    s->ifname[n] = '\0';
+}
+
+int zmpd_logsink_write(void *ctx, const zmpd_frame *f)
+{
+    zmpd_logsink *s = ctx;
+    char line[ZMPD_LOG_LINE_MAX];
+    size_t n = zmpd_log_format(f, s->ifname, line);
+    if (fwrite(line, 1, n, s->fp) != n)
+        return -EIO;
+    s->frames++;
+    return 0;
+}

@@ -1,0 +1,104 @@
+/*
+ * bus.h - where zmpd's frames come from and go to: a CAN_RAW socket or a
+ * candump -L log ("(sec.usec) iface ID#DATA").  Both sides are a source
+ * (yields timestamped frames) and a sink (takes frames), so the pipeline
+ * has one code path for live and offline runs.
+ */
+#ifndef ZMPD_BUS_H
+#define ZMPD_BUS_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include "frames.h"
+
+#ifndef ZMPD_IFNAME_MAX
+#define ZMPD_IFNAME_MAX 16          /* IFNAMSIZ */
+#endif
+/* A candump -L classical frame line is under 60 characters; longer lines
+ * (CAN FD, garbage) are skipped whole. */
+#ifndef ZMPD_LOG_LINE_MAX
+#define ZMPD_LOG_LINE_MAX 256
+#endif
+/* Read-ahead of the log source; big enough that read() costs nothing per
+ * frame, small enough for the RSS goal. */
+#ifndef ZMPD_LOG_BUF
+#define ZMPD_LOG_BUF 65536
+#endif
+#ifndef ZMPD_CAN_MAX_FILTERS
+#define ZMPD_CAN_MAX_FILTERS 8
+#endif
+
+/* ---- sources and sinks ------------------------------------------------ */
+/* read: 1 = a frame, 0 = nothing now (would block), -1 = end of input,
+ * < -1 = -errno of a failure of the source (socket gone, ...). */
+typedef struct zmpd_source {
+    int (*read)(void *ctx, zmpd_frame *f);
+    void *ctx;
+} zmpd_source;
+
+/* write: 0 or -errno (-ENOBUFS: dropped, the caller counts an overrun). */
+typedef struct zmpd_sink {
+    int (*write)(void *ctx, const zmpd_frame *f);
+    void *ctx;
+} zmpd_sink;
+
+/* ---- CAN_RAW socket ---------------------------------------------------- */
+typedef struct zmpd_can {
+    int fd;                        /* -1 when closed */
+    char ifname[ZMPD_IFNAME_MAX];
+    uint32_t ids[ZMPD_CAN_MAX_FILTERS];
+    int n_ids;
+    uint32_t ovfl_last;            /* last SO_RXQ_OVFL value seen */
+    uint64_t drops;                /* kernel drops since open, cumulative */
+    uint64_t rx_frames, tx_frames;
+} zmpd_can;
+
+/* Set up (no socket yet): interface name and the input ids to filter on. */
+int zmpd_can_init(zmpd_can *c, const char *ifname, const uint32_t *ids, int n_ids);
+/* Open, filter, enable error frames, timestamps and drop counts, bind.
+ * 0 or -errno (-ENODEV: no such interface, -ENETDOWN: it is down). */
+int zmpd_can_open(zmpd_can *c);
+void zmpd_can_close(zmpd_can *c);
+int zmpd_can_read(void *c, zmpd_frame *f);
+int zmpd_can_write(void *c, const zmpd_frame *f);
+/* Kernel drops since the last call (from SO_RXQ_OVFL). */
+uint32_t zmpd_can_take_drops(zmpd_can *c);
+
+/* ---- candump -L log ----------------------------------------------------- */
+typedef enum zmpd_parse {
+    ZMPD_PARSE_FRAME = 0,     /* *f is a classical frame (maybe an error frame) */
+    ZMPD_PARSE_SKIP = 1,      /* blank line, comment, or CAN FD: not an error */
+    ZMPD_PARSE_ERROR = -1     /* not a candump -L line */
+} zmpd_parse;
+
+/* Parse one line (no NUL needed; a trailing newline is allowed).  ifname
+ * gets the interface token if not NULL (ZMPD_IFNAME_MAX bytes). */
+zmpd_parse zmpd_log_parse_line(const char *line, size_t len, zmpd_frame *f,
+                               char *ifname);
+/* Format a frame as a candump -L line with newline into out (at least
+ * ZMPD_LOG_LINE_MAX bytes); returns the length. */
+size_t zmpd_log_format(const zmpd_frame *f, const char *ifname, char *out);
+
+typedef struct zmpd_logsrc {
+    int fd;
+    unsigned long lineno, bad_lines;
+    size_t head, tail;
+    int eof;
+    char buf[ZMPD_LOG_BUF];
+} zmpd_logsrc;
+
+/* fd stays the caller's.  Bad lines are counted in bad_lines and skipped. */
+void zmpd_logsrc_init(zmpd_logsrc *s, int fd);
+int zmpd_logsrc_read(void *s, zmpd_frame *f);
+
+typedef struct zmpd_logsink {
+    FILE *fp;
+    char ifname[ZMPD_IFNAME_MAX];
+    unsigned long frames;
+} zmpd_logsink;
+
+void zmpd_logsink_init(zmpd_logsink *s, FILE *fp, const char *ifname);
+int zmpd_logsink_write(void *s, const zmpd_frame *f);
+
+#endif /* ZMPD_BUS_H */

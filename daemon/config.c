@@ -1,0 +1,252 @@
+/*
+ * config.c - defaults, INI (inih) and option values for zmpd.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <ini.h>
+#include "config.h"
+#include "log.h"
+
+void zmpd_config_default(zmpd_config *c)
+{
+    memset(c, 0, sizeof *c);
+    snprintf(c->interface, sizeof c->interface, "%s", "vcan0");
+    snprintf(c->vehicle, sizeof c->vehicle, "%s", ZMPD_DEFAULT_VEHICLE);
+    c->horizon = 0.4;    /* the paper's Fig. 5 case needs 0.33 s */
+    c->ttl_steps = 20;
+    zmp_guard_config_default(&c->guard);
+    zmp_observer_config_default(&c->observer);
+    c->model = ZMP_MODEL_ROLL;
+    c->speeds = c->observer.speeds;
+    c->imu_period = 0.01;
+    c->observer.dt = c->imu_period;
+    c->stale_cycles = 3;
+    c->log_level = ZMPD_LOG_INFO;
+}
+
+static const char *const strategy_names[] = { "none", "return", "counter" };
+
+const char *zmpd_strategy_name(zmp_strategy s)
+{
+    return (unsigned)s < 3 ? strategy_names[s] : "?";
+}
+
+int zmpd_strategy_parse(const char *s)
+{
+    for (int i = 0; i < 3; i++)
+        if (strcmp(s, strategy_names[i]) == 0)
+            return i;
+    return -1;
+}
+
+static int num(const char *v, double *out)
+{
+    char *end;
+    errno = 0;
+    double d = strtod(v, &end);
+    while (*end == ' ' || *end == '\t')
+        end++;
+    if (end == v || *end != '\0' || errno == ERANGE || !isfinite(d))
+        return -1;
+    *out = d;
+    return 0;
+}
+
+static int inum(const char *v, int *out)
+{
+    double d;
+    if (num(v, &d) < 0 || d != floor(d) || fabs(d) > 1e9)
+        return -1;
+    *out = (int)d;
+    return 0;
+}
+
+typedef struct dkey {
+    const char *section, *key;
+    size_t off;
+    double lo, hi;
+} dkey;
+
+#define OFF(f) offsetof(zmpd_config, f)
+static const dkey dkeys[] = {
+    { "zmpd", "horizon", OFF(horizon), 0.0, 2.55 },
+    { "zmpd", "imu_period", OFF(imu_period), 1e-4, 1.0 },
+    { "guard", "threshold", OFF(guard.threshold), 0.1, 4.0 },
+    { "guard", "warn", OFF(guard.warn), 0.0, 4.0 },
+    { "guard", "duration", OFF(guard.duration), 0.01, 10.0 },
+    { "guard", "counter_amplitude", OFF(guard.counter_amplitude), 0.0, 0.8 },
+    { "guard", "rest", OFF(guard.rest), -0.8, 0.8 },
+    { "observer", "q_steer", OFF(observer.q_steer), 0.0, 1e12 },
+    { "observer", "q_lateral", OFF(observer.q_lateral), 0.0, 1e15 },
+    { "observer", "q_roll", OFF(observer.q_roll), 0.0, 1e15 },
+    { "observer", "r_yaw_rate", OFF(observer.r_yaw_rate), 1e-9, 10.0 },
+    { "observer", "r_roll_rate", OFF(observer.r_roll_rate), 1e-9, 10.0 },
+    { "observer", "r_lat_accel", OFF(observer.r_lat_accel), 1e-9, 100.0 },
+    { "observer", "r_roll", OFF(observer.r_roll), 1e-9, 10.0 },
+    { "tables", "speed_min", OFF(speeds.start), 0.5, 80.0 },
+    { "tables", "speed_step", OFF(speeds.step), 0.01, 20.0 },
+};
+
+int zmpd_config_set(zmpd_config *c, const char *section, const char *key,
+                    const char *value, char *err, size_t errlen)
+{
+    if (!section || !*section)
+        section = "zmpd";
+    for (size_t i = 0; i < sizeof dkeys / sizeof dkeys[0]; i++) {
+        if (strcmp(section, dkeys[i].section) || strcmp(key, dkeys[i].key))
+            continue;
+        double d;
+        if (num(value, &d) < 0) {
+            snprintf(err, errlen, "%s: not a number: '%s'", key, value);
+            return -1;
+        }
+        if (d < dkeys[i].lo || d > dkeys[i].hi) {
+            snprintf(err, errlen, "%s: %g outside [%g, %g]", key, d,
+                     dkeys[i].lo, dkeys[i].hi);
+            return -1;
+        }
+        memcpy((char *)c + dkeys[i].off, &d, sizeof d);
+        if (strcmp(key, "imu_period") == 0)
+            c->observer.dt = d;
+        return 0;
+    }
+    int iv;
+    if (strcmp(section, "zmpd") == 0) {
+        if (strcmp(key, "interface") == 0) {
+            if (!*value || strlen(value) >= sizeof c->interface) {
+                snprintf(err, errlen, "interface: bad name '%s'", value);
+                return -1;
+            }
+            snprintf(c->interface, sizeof c->interface, "%s", value);
+            return 0;
+        }
+        if (strcmp(key, "vehicle") == 0) {
+            if (!*value || strlen(value) >= sizeof c->vehicle) {
+                snprintf(err, errlen, "vehicle: bad path");
+                return -1;
+            }
+            snprintf(c->vehicle, sizeof c->vehicle, "%s", value);
+            return 0;
+        }
+        if (strcmp(key, "strategy") == 0) {
+            int s = zmpd_strategy_parse(value);
+            if (s < 0) {
+                snprintf(err, errlen, "strategy: '%s' is not return, counter or none", value);
+                return -1;
+            }
+            c->guard.strategy = (zmp_strategy)s;
+            return 0;
+        }
+        if (strcmp(key, "log_level") == 0) {
+            int l = zmpd_log_level_parse(value);
+            if (l < 0) {
+                snprintf(err, errlen, "log_level: '%s' is not err, warning, notice, info or debug", value);
+                return -1;
+            }
+            c->log_level = l;
+            return 0;
+        }
+        if (strcmp(key, "stale_cycles") == 0) {
+            if (inum(value, &iv) < 0 || iv < 1 || iv > 100) {
+                snprintf(err, errlen, "stale_cycles: '%s' is not an integer in [1, 100]", value);
+                return -1;
+            }
+            c->stale_cycles = iv;
+            return 0;
+        }
+        if (strcmp(key, "ttl_steps") == 0) {
+            if (inum(value, &iv) < 0 || iv < 1 || iv > ZMPD_TTL_STEPS_MAX) {
+                snprintf(err, errlen, "ttl_steps: '%s' is not an integer in [1, %d]",
+                         value, ZMPD_TTL_STEPS_MAX);
+                return -1;
+            }
+            c->ttl_steps = iv;
+            return 0;
+        }
+    } else if (strcmp(section, "guard") == 0) {
+        if (strcmp(key, "latch") == 0) {
+            if (inum(value, &iv) < 0 || (iv != 0 && iv != 1)) {
+                snprintf(err, errlen, "latch: '%s' is not 0 or 1", value);
+                return -1;
+            }
+            c->guard.latch = iv;
+            return 0;
+        }
+    } else if (strcmp(section, "tables") == 0) {
+        if (strcmp(key, "speeds") == 0) {
+            if (inum(value, &iv) < 0 || iv < 2 || iv > ZMP_TABLE_MAX_SPEEDS) {
+                snprintf(err, errlen, "speeds: '%s' is not an integer in [2, %d]",
+                         value, ZMP_TABLE_MAX_SPEEDS);
+                return -1;
+            }
+            c->speeds.n = iv;
+            return 0;
+        }
+        if (strcmp(key, "model") == 0) {
+            if (strcmp(value, "roll") == 0)
+                c->model = ZMP_MODEL_ROLL;
+            else if (strcmp(value, "roll_lag") == 0)
+                c->model = ZMP_MODEL_ROLL_LAG;
+            else {
+                snprintf(err, errlen, "model: '%s' is not roll or roll_lag", value);
+                return -1;
+            }
+            return 0;
+        }
+    }
+    snprintf(err, errlen, "unknown key '%s' in section [%s]", key, section);
+    return -1;
+}
+
+typedef struct ini_ctx {
+    zmpd_config *c;
+    char *err;
+    size_t errlen;
+    int failed;
+} ini_ctx;
+
+static int on_ini(void *user, const char *section, const char *key,
+                  const char *value)
+{
+    ini_ctx *x = user;
+    if (x->failed)
+        return 0;
+    if (zmpd_config_set(x->c, section, key, value, x->err, x->errlen) < 0) {
+        x->failed = 1;
+        return 0;   /* inih reports the line */
+    }
+    return 1;
+}
+
+int zmpd_config_load(const char *path, zmpd_config *c, char *err, size_t errlen)
+{
+    char why[256] = "syntax error";
+    ini_ctx x = { c, why, sizeof why, 0 };
+    int r = ini_parse(path, on_ini, &x);
+    if (r == -1) {
+        snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
+        return -1;
+    }
+    if (r != 0) {
+        snprintf(err, errlen, "%s:%d: %s", path, r, why);
+        return -1;
+    }
+    return 0;
+}
+
+int zmpd_config_check(const zmpd_config *c, char *err, size_t errlen)
+{
+    if (c->guard.warn > c->guard.threshold) {
+        snprintf(err, errlen, "guard: warn %g above threshold %g",
+                 c->guard.warn, c->guard.threshold);
+        return -1;
+    }
+    if (c->speeds.start + c->speeds.step * (c->speeds.n - 1) > 80.0 + 1e-9) {
+        snprintf(err, errlen, "tables: speed grid ends above 80 m/s, the bus range");
+        return -1;
+    }
+    return 0;
+}

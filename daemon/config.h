@@ -1,0 +1,52 @@
+/*
+ * config.h - zmpd's settings: built-in defaults, then the INI file given
+ * with --config, then command-line options.  Format: daemon/README.md and
+ * the commented example daemon/zmpd.ini.
+ */
+#ifndef ZMPD_CONFIG_H
+#define ZMPD_CONFIG_H
+
+#include <stddef.h>
+#include "zmp.h"
+#include "bus.h"
+
+#ifndef ZMPD_PATH_MAX
+#define ZMPD_PATH_MAX 512
+#endif
+#ifndef ZMPD_DEFAULT_VEHICLE
+#define ZMPD_DEFAULT_VEHICLE "/usr/local/share/zmp/vehicles/gmc2500-1989.ini"
+#endif
+/* Time-to-lift is searched on this many preview intervals between 0 and
+ * the horizon (linear interpolation inside one). */
+#ifndef ZMPD_TTL_STEPS_MAX
+#define ZMPD_TTL_STEPS_MAX 100
+#endif
+
+typedef struct zmpd_config {
+    char interface[ZMPD_IFNAME_MAX];
+    char vehicle[ZMPD_PATH_MAX];
+    double horizon;               /* preview T, s */
+    int ttl_steps;                /* preview intervals for TimeToLift */
+    zmp_guard_config guard;       /* strategy, thresholds, duration, rest */
+    zmp_observer_config observer; /* noise levels; dt = imu_period */
+    zmp_model_kind model;
+    zmp_grid speeds;              /* speed grid of tables and gains */
+    double imu_period;            /* s; the IMU cycle time of the DBC */
+    int stale_cycles;             /* input stale after this many cycle times */
+    int log_level;
+} zmpd_config;
+
+void zmpd_config_default(zmpd_config *c);
+/* Apply one setting; section "" or "zmpd" for the top-level keys.
+ * 0 or -1 with a message in err. */
+int zmpd_config_set(zmpd_config *c, const char *section, const char *key,
+                    const char *value, char *err, size_t errlen);
+/* Read an INI file over c.  0, or -1 with "file:line: ..." in err. */
+int zmpd_config_load(const char *path, zmpd_config *c, char *err, size_t errlen);
+/* Cross-checks after everything was applied. */
+int zmpd_config_check(const zmpd_config *c, char *err, size_t errlen);
+
+const char *zmpd_strategy_name(zmp_strategy s);
+int zmpd_strategy_parse(const char *s);   /* -1 if unknown */
+
+#endif /* ZMPD_CONFIG_H */

@@ -1,0 +1,176 @@
+# zmpd: the SocketCAN daemon, its DBC glue generated at build time, its
+# cmocka tests, golden replay test, fuzzers and benchmark.
+#
+#   make                  builds $(O)/bin/zmpd
+#   make check            check-daemon: cmocka suites + golden replay
+#   make fuzz             libFuzzer targets, FUZZ_SECONDS each (clang)
+#   make bench            bench-zmpd: replay throughput and peak RSS
+
+CANTOOLS ?= $(CURDIR)/.venv/bin/cantools
+DBC      := dbc/zmp.dbc
+ZMPD_GEN := $(O)/gen
+ZMPD_DEFAULT_VEHICLE ?= $(PREFIX)/share/zmp/vehicles/gmc2500-1989.ini
+
+ZMPD_SRC := daemon/e2e.c daemon/frames.c daemon/bus.c daemon/log.c \
+            daemon/config.c daemon/monitor.c daemon/app.c
+ZMPD_OBJ := $(patsubst %.c,$(O)/obj/%.o,$(ZMPD_SRC))
+ZMPD_MAIN_OBJ := $(O)/obj/daemon/zmpd.o
+ZMPD_GEN_OBJ := $(O)/obj/gen/zmp_dbc.o
+ZMPD_VEH_OBJ := $(O)/obj/gen/zmp_dbc_vehicle.o
+ZMPD := $(O)/bin/zmpd
+
+BUILD_TARGETS += $(ZMPD)
+CHECK_TARGETS += check-daemon
+BENCH_TARGETS += bench-zmpd
+INSTALL_TARGETS += install-zmpd
+
+# ---- code generated from the DBC -------------------------------------------
+# Generated at build time, never committed: the cantools banner (version,
+# date) would churn every diff.  --use-round: encoders round to the nearest
+# raw value like cantools' Python encoder does.
+$(ZMPD_GEN)/zmp_dbc.c: $(DBC)
+	@mkdir -p $(@D)
+	$(CANTOOLS) generate_c_source --node ZMPD --database-name zmp_dbc --use-round -o $(@D) $<
+$(ZMPD_GEN)/zmp_dbc.h: $(ZMPD_GEN)/zmp_dbc.c ;
+
+# The other side of the bus, for the tests and the log generator.
+$(ZMPD_GEN)/vehicle/zmp_dbc_vehicle.c: $(DBC)
+	@mkdir -p $(@D)
+	$(CANTOOLS) generate_c_source --node VEHICLE --database-name zmp_dbc_vehicle --use-round -o $(@D) $<
+$(ZMPD_GEN)/vehicle/zmp_dbc_vehicle.h: $(ZMPD_GEN)/vehicle/zmp_dbc_vehicle.c ;
+
+ZMPD_GEN_CFLAGS = $(CPPFLAGS) -std=c11 -Wall -Wextra -Wpedantic -Werror $(SAN_FLAGS) $(CFLAGS)
+
+$(ZMPD_GEN_OBJ): $(ZMPD_GEN)/zmp_dbc.c $(ZMPD_GEN)/zmp_dbc.h
+	@mkdir -p $(@D)
+	$(CC) $(ZMPD_GEN_CFLAGS) -fPIC -c -o $@ $<
+$(ZMPD_VEH_OBJ): $(ZMPD_GEN)/vehicle/zmp_dbc_vehicle.c $(ZMPD_GEN)/vehicle/zmp_dbc_vehicle.h
+	@mkdir -p $(@D)
+	$(CC) $(ZMPD_GEN_CFLAGS) -fPIC -c -o $@ $<
+
+$(ZMPD_OBJ) $(ZMPD_MAIN_OBJ): ALL_CFLAGS += -I$(ZMPD_GEN) -Idaemon \
+    -DZMPD_DEFAULT_VEHICLE=\"$(ZMPD_DEFAULT_VEHICLE)\"
+$(ZMPD_OBJ) $(ZMPD_MAIN_OBJ): | $(ZMPD_GEN)/zmp_dbc.h
+
+$(ZMPD): $(ZMPD_MAIN_OBJ) $(ZMPD_OBJ) $(ZMPD_GEN_OBJ) $(LIBZMP_A)
+	@mkdir -p $(@D)
+	$(CC) $(ALL_LDFLAGS) -o $@ $(ZMPD_MAIN_OBJ) $(ZMPD_OBJ) $(ZMPD_GEN_OBJ) $(LIBZMP_A) $(LIB_LIBS)
+
+# ---- tests ------------------------------------------------------------------
+CMOCKA_LIBS := $(shell $(PKG_CONFIG) --libs cmocka 2>/dev/null || echo -lcmocka)
+ZMPD_TEST_DIR := $(O)/tests/daemon
+ZMPD_TEST_CFLAGS := -I$(ZMPD_GEN) -I$(ZMPD_GEN)/vehicle -Idaemon -Itests/daemon \
+    -DZMP_SRCDIR=\"$(CURDIR)\"
+# The live loop's socket calls, replaced by the tests' fakes.
+ZMPD_WRAP := -Wl,--wrap=socket,--wrap=bind,--wrap=setsockopt,--wrap=ioctl \
+    -Wl,--wrap=if_nametoindex,--wrap=recvmsg,--wrap=send
+
+ZMPD_TEST_OBJ := $(O)/obj/tests/daemon/test_frames.o $(O)/obj/tests/daemon/test_zmpd.o \
+    $(O)/obj/tests/daemon/test_pipeline.o $(O)/obj/tests/daemon/simlog.o \
+    $(O)/obj/tests/daemon/sim_frames.o $(O)/obj/tests/daemon/zmpd_simlog.o
+$(ZMPD_TEST_OBJ): ALL_CFLAGS += $(ZMPD_TEST_CFLAGS)
+$(ZMPD_TEST_OBJ): | $(ZMPD_GEN)/zmp_dbc.h $(ZMPD_GEN)/vehicle/zmp_dbc_vehicle.h
+
+ZMPD_SIM_OBJ := $(O)/obj/tests/daemon/sim_frames.o $(ZMPD_VEH_OBJ)
+
+$(ZMPD_TEST_DIR)/test_frames: $(O)/obj/tests/daemon/test_frames.o $(ZMPD_OBJ) \
+        $(ZMPD_GEN_OBJ) $(ZMPD_VEH_OBJ) $(LIBZMP_A)
+	@mkdir -p $(@D)
+	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(LIB_LIBS)
+
+$(ZMPD_TEST_DIR)/test_zmpd: $(O)/obj/tests/daemon/test_zmpd.o $(ZMPD_OBJ) \
+        $(ZMPD_GEN_OBJ) $(ZMPD_SIM_OBJ) $(LIBZMP_A)
+	@mkdir -p $(@D)
+	$(CC) $(ALL_LDFLAGS) $(ZMPD_WRAP) -o $@ $^ $(CMOCKA_LIBS) $(LIB_LIBS)
+
+$(ZMPD_TEST_DIR)/test_pipeline: $(O)/obj/tests/daemon/test_pipeline.o $(ZMPD_OBJ) \
+        $(ZMPD_GEN_OBJ) $(ZMPD_SIM_OBJ) $(LIBZMP_A)
+	@mkdir -p $(@D)
+	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(LIB_LIBS)
+
+# Writes candump -L logs of simulated manoeuvres (golden input, bench input).
+ZMPD_SIMLOG := $(ZMPD_TEST_DIR)/zmpd-simlog
+$(ZMPD_SIMLOG): $(O)/obj/tests/daemon/zmpd_simlog.o $(ZMPD_SIM_OBJ) \
+        $(O)/obj/daemon/e2e.o $(O)/obj/daemon/bus.o $(LIBZMP_A)
+	@mkdir -p $(@D)
+	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(LIB_LIBS)
+
+ZMPD_TESTS := $(patsubst tests/daemon/%.c,$(ZMPD_TEST_DIR)/%,$(wildcard tests/daemon/test_*.c))
+
+
+# Golden replay: committed input log of the paper's correction-#1 manoeuvre,
+# committed expected output.  Regenerate both with `make golden-update`
+# after an intended change, and say why in the commit.
+ZMPD_GOLDEN := tests/daemon/golden
+ZMPD_GOLDEN_ARGS := --vehicle vehicles/gmc2500-1989.ini --config $(ZMPD_GOLDEN)/zmpd.ini
+
+.PHONY: check-daemon check-daemon-golden golden-update
+check-daemon: $(ZMPD_TESTS) check-daemon-golden
+	@set -e; for t in $(ZMPD_TESTS); do echo "== $$t"; $$t; done
+
+check-daemon-golden: $(ZMPD)
+	@echo "== golden replay $(ZMPD_GOLDEN)/return.log"
+	@mkdir -p $(ZMPD_TEST_DIR)
+	$(ZMPD) $(ZMPD_GOLDEN_ARGS) --replay $(ZMPD_GOLDEN)/return.log \
+	    -o $(ZMPD_TEST_DIR)/return.out 2>$(ZMPD_TEST_DIR)/return.err
+	diff -u $(ZMPD_GOLDEN)/return.expected $(ZMPD_TEST_DIR)/return.out
+
+golden-update: $(ZMPD) $(ZMPD_SIMLOG)
+	$(ZMPD_SIMLOG) --vehicle vehicles/gmc2500-1989.ini > $(ZMPD_GOLDEN)/return.log
+	$(ZMPD) $(ZMPD_GOLDEN_ARGS) --replay $(ZMPD_GOLDEN)/return.log -o $(ZMPD_GOLDEN)/return.expected
+
+# Pack/unpack vectors from cantools' Python encoder: independent of the C
+# code under test.  The header is committed with its generator.
+.PHONY: daemon-vectors
+daemon-vectors:
+	$(PYTHON) tests/daemon/gen_vectors.py $(DBC) > tests/daemon/vectors.h
+
+# ---- fuzzing -----------------------------------------------------------------
+FUZZ_SECONDS ?= 60
+FUZZ_CC ?= clang
+FUZZ_DIR := build/fuzz
+FUZZ_FLAGS := -std=c11 -g -O1 -fsanitize=address,undefined,fuzzer -Ilib -Idaemon -I$(FUZZ_DIR)/gen
+FUZZ_TARGETS := fuzz_logline fuzz_frame
+
+$(FUZZ_DIR)/gen/zmp_dbc.c: $(DBC)
+	@mkdir -p $(@D)
+	$(CANTOOLS) generate_c_source --node ZMPD --database-name zmp_dbc --use-round -o $(@D) $<
+
+$(FUZZ_DIR)/fuzz_logline: tests/fuzz/fuzz_logline.c daemon/bus.c daemon/e2e.c daemon/frames.c $(FUZZ_DIR)/gen/zmp_dbc.c
+	$(FUZZ_CC) $(FUZZ_FLAGS) -o $@ $^
+$(FUZZ_DIR)/fuzz_frame: tests/fuzz/fuzz_frame.c daemon/frames.c daemon/e2e.c $(FUZZ_DIR)/gen/zmp_dbc.c
+	$(FUZZ_CC) $(FUZZ_FLAGS) -o $@ $^ -lm
+
+.PHONY: fuzz
+fuzz: $(addprefix $(FUZZ_DIR)/,$(FUZZ_TARGETS))
+	@set -e; for t in $(FUZZ_TARGETS); do \
+	    mkdir -p $(FUZZ_DIR)/corpus/$$t; \
+	    echo "== $$t for $(FUZZ_SECONDS) s"; \
+	    $(FUZZ_DIR)/$$t -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 \
+	        $(FUZZ_DIR)/corpus/$$t tests/fuzz/corpus/$$t 2>&1 | tail -n 12; \
+	done
+
+# ---- benchmark ---------------------------------------------------------------
+# Offline throughput of the full pipeline and peak RSS.  The log is
+# generated once (about 2.6 million frames of repeated manoeuvres).
+ZMPD_BENCH_LOG := $(O)/bench/zmpd-bench.log
+BENCH_REPEAT ?= 1000
+
+$(ZMPD_BENCH_LOG): $(ZMPD_SIMLOG)
+	@mkdir -p $(@D)
+	$(ZMPD_SIMLOG) --vehicle vehicles/gmc2500-1989.ini --repeat $(BENCH_REPEAT) > $@
+
+.PHONY: bench-zmpd
+bench-zmpd: $(ZMPD) $(ZMPD_BENCH_LOG)
+	@sh tests/daemon/bench.sh $(ZMPD) $(ZMPD_BENCH_LOG) $(ZMPD_GOLDEN_ARGS)
+
+# ---- install -----------------------------------------------------------------
+.PHONY: install-zmpd
+install-zmpd: $(ZMPD)
+	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib/systemd/system \
+	    $(DESTDIR)$(PREFIX)/share/zmp $(DESTDIR)$(PREFIX)/share/zmp/vehicles
+	install -m 755 $(ZMPD) $(DESTDIR)$(PREFIX)/bin/zmpd
+	sed -e 's|@PREFIX@|$(PREFIX)|g' daemon/zmpd.service > $(DESTDIR)$(PREFIX)/lib/systemd/system/zmpd.service
+	install -m 644 daemon/zmpd.ini $(DESTDIR)$(PREFIX)/share/zmp/zmpd.ini.example
+	install -m 644 $(DBC) $(DESTDIR)$(PREFIX)/share/zmp/zmp.dbc
+	install -m 644 vehicles/*.ini $(DESTDIR)$(PREFIX)/share/zmp/vehicles/

@@ -1,0 +1,239 @@
+/*
+ * frames.c - decode, check and supervise zmp input frames; encode outputs.
+ * The bit layout lives in the code cantools generates from dbc/zmp.dbc at
+ * build time (zmp_dbc.h); this file adds what a DBC cannot say: the
+ * Counter/Crc rule, range checks on raw values, and staleness.
+ */
+#include <math.h>
+#include <stddef.h>
+#include "frames.h"
+#include "zmp_dbc.h"
+
+static const char *const input_names[ZMPD_IN_COUNT] = {
+    "STEERING", "VEHICLE_SPEED", "IMU", "IMU_ATTITUDE", "ROAD"
+};
+static const uint32_t input_ids[ZMPD_IN_COUNT] = {
+    ZMP_DBC_STEERING_FRAME_ID, ZMP_DBC_VEHICLE_SPEED_FRAME_ID,
+    ZMP_DBC_IMU_FRAME_ID, ZMP_DBC_IMU_ATTITUDE_FRAME_ID, ZMP_DBC_ROAD_FRAME_ID
+};
+static const unsigned input_cycle_ms[ZMPD_IN_COUNT] = {
+    ZMP_DBC_STEERING_CYCLE_TIME_MS, ZMP_DBC_VEHICLE_SPEED_CYCLE_TIME_MS,
+    ZMP_DBC_IMU_CYCLE_TIME_MS, ZMP_DBC_IMU_ATTITUDE_CYCLE_TIME_MS,
+    ZMP_DBC_ROAD_CYCLE_TIME_MS
+};
+
+_Static_assert(ZMP_DBC_STEERING_LENGTH == 8 && ZMP_DBC_VEHICLE_SPEED_LENGTH == 8 &&
+               ZMP_DBC_IMU_LENGTH == 8 && ZMP_DBC_IMU_ATTITUDE_LENGTH == 8 &&
+               ZMP_DBC_ROAD_LENGTH == 8 && ZMP_DBC_ZMP_STATUS_LENGTH == 8 &&
+               ZMP_DBC_ZMP_CORRECTION_LENGTH == 8 && ZMP_DBC_ZMP_DIAG_LENGTH == 8,
+               "the contract says every frame is 8 bytes");
+
+const char *zmpd_input_name(zmpd_input in)
+{
+    return (unsigned)in < ZMPD_IN_COUNT ? input_names[in] : "?";
+}
+
+uint32_t zmpd_input_id(zmpd_input in)
+{
+    return (unsigned)in < ZMPD_IN_COUNT ? input_ids[in] : 0;
+}
+
+int64_t zmpd_input_cycle_ns(zmpd_input in)
+{
+    return (unsigned)in < ZMPD_IN_COUNT ? (int64_t)input_cycle_ms[in] * 1000000 : 0;
+}
+
+const char *zmpd_verdict_name(zmpd_verdict v)
+{
+    static const char *const names[ZMPD_V_COUNT] = {
+        "ok", "foreign", "bad length", "bad CRC", "out of range", "counter jump"
+    };
+    return (unsigned)v < ZMPD_V_COUNT ? names[v] : "?";
+}
+
+const char *zmpd_state_name(zmpd_state s)
+{
+    static const char *const names[] = { "OK", "WARNING", "INTERVENING", "DEGRADED" };
+    return (unsigned)s < 4 ? names[s] : "?";
+}
+
+static int input_of_id(uint32_t id)
+{
+    /* The input ids are contiguous in the DBC; keep the check general. */
+    for (int i = 0; i < ZMPD_IN_COUNT; i++)
+        if (input_ids[i] == id)
+            return i;
+    return -1;
+}
+
+zmpd_verdict zmpd_frame_decode(const zmpd_frame *f, zmpd_decoded *out)
+{
+    if (f->flags & (ZMPD_FRAME_ERR | ZMPD_FRAME_RTR | ZMPD_FRAME_EFF))
+        return ZMPD_V_FOREIGN;
+    int in = input_of_id(f->id);
+    if (in < 0)
+        return ZMPD_V_FOREIGN;
+    if (f->len != 8)
+        return ZMPD_V_BAD_LENGTH;
+    if (!zmpd_e2e_crc_ok(f->id, f->data))
+        return ZMPD_V_BAD_CRC;
+
+    zmpd_decoded d = { .input = (zmpd_input)in,
+                       .counter = zmpd_e2e_counter(f->data) };
+    switch ((zmpd_input)in) {
+    case ZMPD_IN_STEERING: {
+        struct zmp_dbc_steering_t m;
+        (void)zmp_dbc_steering_unpack(&m, f->data, 8);
+        if (!zmp_dbc_steering_road_wheel_angle_is_in_range(m.road_wheel_angle))
+            return ZMPD_V_OUT_OF_RANGE;
+        d.v[0] = zmp_dbc_steering_road_wheel_angle_decode(m.road_wheel_angle);
+        break;
+    }
+    case ZMPD_IN_SPEED: {
+        struct zmp_dbc_vehicle_speed_t m;
+        (void)zmp_dbc_vehicle_speed_unpack(&m, f->data, 8);
+        if (!zmp_dbc_vehicle_speed_speed_is_in_range(m.speed))
+            return ZMPD_V_OUT_OF_RANGE;
+        d.v[0] = zmp_dbc_vehicle_speed_speed_decode(m.speed);
+        break;
+    }
+    case ZMPD_IN_IMU: {
+        struct zmp_dbc_imu_t m;
+        (void)zmp_dbc_imu_unpack(&m, f->data, 8);
+        if (!zmp_dbc_imu_yaw_rate_is_in_range(m.yaw_rate) ||
+            !zmp_dbc_imu_roll_rate_is_in_range(m.roll_rate) ||
+            !zmp_dbc_imu_lat_accel_is_in_range(m.lat_accel))
+            return ZMPD_V_OUT_OF_RANGE;
+        d.v[0] = zmp_dbc_imu_yaw_rate_decode(m.yaw_rate);
+        d.v[1] = zmp_dbc_imu_roll_rate_decode(m.roll_rate);
+        d.v[2] = zmp_dbc_imu_lat_accel_decode(m.lat_accel);
+        break;
+    }
+    case ZMPD_IN_ATTITUDE: {
+        struct zmp_dbc_imu_attitude_t m;
+        (void)zmp_dbc_imu_attitude_unpack(&m, f->data, 8);
+        if (!zmp_dbc_imu_attitude_roll_angle_is_in_range(m.roll_angle))
+            return ZMPD_V_OUT_OF_RANGE;
+        d.v[0] = zmp_dbc_imu_attitude_roll_angle_decode(m.roll_angle);
+        break;
+    }
+    case ZMPD_IN_ROAD: {
+        struct zmp_dbc_road_t m;
+        (void)zmp_dbc_road_unpack(&m, f->data, 8);
+        if (!zmp_dbc_road_bank_angle_is_in_range(m.bank_angle))
+            return ZMPD_V_OUT_OF_RANGE;
+        d.v[0] = zmp_dbc_road_bank_angle_decode(m.bank_angle);
+        break;
+    }
+    default:
+        return ZMPD_V_FOREIGN;
+    }
+    *out = d;
+    return ZMPD_V_OK;
+}
+
+void zmpd_supervisor_init(zmpd_supervisor *s, int stale_cycles)
+{
+    if (stale_cycles < 1)
+        stale_cycles = 1;
+    s->stale_cycles = stale_cycles;
+    s->have = 0;
+    for (int i = 0; i < ZMPD_IN_COUNT; i++) {
+        s->timeout_ns[i] = (int64_t)stale_cycles * zmpd_input_cycle_ns((zmpd_input)i);
+        s->last_ns[i] = 0;
+        zmpd_seq_reset(&s->seq[i]);
+    }
+}
+
+zmpd_verdict zmpd_supervise_frame(zmpd_supervisor *s, const zmpd_decoded *d,
+                                  int64_t t_ns)
+{
+    unsigned in = (unsigned)d->input;
+    if (in >= ZMPD_IN_COUNT)
+        return ZMPD_V_FOREIGN;
+    if (zmpd_seq_check(&s->seq[in], d->counter) == ZMPD_SEQ_JUMP)
+        return ZMPD_V_COUNTER_JUMP;
+    s->last_ns[in] = t_ns;
+    s->have |= 1u << in;
+    return ZMPD_V_OK;
+}
+
+unsigned zmpd_supervise_tick(zmpd_supervisor *s, int64_t t_ns)
+{
+    unsigned went = 0;
+    for (unsigned i = 0; i < ZMPD_IN_COUNT; i++) {
+        if ((s->have & (1u << i)) && t_ns - s->last_ns[i] > s->timeout_ns[i]) {
+            s->have &= ~(1u << i);
+            /* A sender that comes back after a gap starts a new sequence. */
+            zmpd_seq_reset(&s->seq[i]);
+            went |= 1u << i;
+        }
+    }
+    return went;
+}
+
+/* Saturate to a signal's physical range before encoding: cantools' encoders
+ * wrap silently outside it.  NaN never reaches the bus as garbage. */
+static double sat(double x, double lo, double hi)
+{
+    if (isnan(x))
+        return 0.0;
+    return x < lo ? lo : (x > hi ? hi : x);
+}
+
+static unsigned satu(unsigned x, unsigned hi)
+{
+    return x > hi ? hi : x;
+}
+
+static void frame_init(zmpd_frame *f, uint32_t id)
+{
+    f->t_ns = 0;
+    f->id = id;
+    f->len = 8;
+    f->flags = 0;
+}
+
+void zmpd_encode_status(const zmpd_status_msg *m, unsigned counter, zmpd_frame *f)
+{
+    struct zmp_dbc_zmp_status_t s = { 0 };
+    s.imu_counter_echo = (uint8_t)(m->imu_counter & 0x0fu);
+    s.yzmp_now = zmp_dbc_zmp_status_yzmp_now_encode(sat(m->yzmp_now, -4.0, 4.0));
+    s.yzmp_preview = zmp_dbc_zmp_status_yzmp_preview_encode(sat(m->yzmp_preview, -4.0, 4.0));
+    s.preview_horizon = zmp_dbc_zmp_status_preview_horizon_encode(sat(m->horizon, 0.0, 2.55));
+    s.state = (uint8_t)((unsigned)m->state & 3u);
+    if (m->time_to_lift < 0.0 || isnan(m->time_to_lift))
+        s.time_to_lift = ZMP_DBC_ZMP_STATUS_TIME_TO_LIFT_NONE_CHOICE;
+    else
+        s.time_to_lift = zmp_dbc_zmp_status_time_to_lift_encode(sat(m->time_to_lift, 0.0, 10.22));
+    frame_init(f, ZMP_DBC_ZMP_STATUS_FRAME_ID);
+    (void)zmp_dbc_zmp_status_pack(f->data, &s, sizeof f->data);
+    zmpd_e2e_protect(f->id, f->data, counter);
+}
+
+void zmpd_encode_correction(double steer_request, int active, int strategy,
+                            unsigned counter, zmpd_frame *f)
+{
+    struct zmp_dbc_zmp_correction_t c = { 0 };
+    c.steer_request = zmp_dbc_zmp_correction_steer_request_encode(sat(steer_request, -0.8, 0.8));
+    c.active = active ? 1u : 0u;
+    c.strategy = (uint8_t)(strategy >= 0 && strategy <= 2 ? strategy : 0);
+    frame_init(f, ZMP_DBC_ZMP_CORRECTION_FRAME_ID);
+    (void)zmp_dbc_zmp_correction_pack(f->data, &c, sizeof f->data);
+    zmpd_e2e_protect(f->id, f->data, counter);
+}
+
+void zmpd_encode_diag(const zmpd_diag_msg *m, unsigned counter, zmpd_frame *f)
+{
+    struct zmp_dbc_zmp_diag_t d = { 0 };
+    d.bad_length = (uint8_t)satu(m->bad_length, 15);
+    d.bad_crc = (uint8_t)satu(m->bad_crc, 255);
+    d.counter_jumps = (uint8_t)satu(m->counter_jumps, 255);
+    d.stale_inputs = (uint8_t)satu(m->stale_inputs, 255);
+    d.out_of_range = (uint8_t)satu(m->out_of_range, 255);
+    d.bus_errors = (uint8_t)satu(m->bus_errors, 255);
+    d.overruns = (uint8_t)satu(m->overruns, 255);
+    frame_init(f, ZMP_DBC_ZMP_DIAG_FRAME_ID);
+    (void)zmp_dbc_zmp_diag_pack(f->data, &d, sizeof f->data);
+    zmpd_e2e_protect(f->id, f->data, counter);
+}

@@ -1,0 +1,119 @@
+/*
+ * frames.h - zmpd's glue to the bus contract (dbc/zmp.dbc): decoding of the
+ * input messages with their CRC, counter and range checks, input
+ * supervision (stale detection), and encoding of the output messages.
+ * Physical values only leave this module; raw bus integers stay inside.
+ */
+#ifndef ZMPD_FRAMES_H
+#define ZMPD_FRAMES_H
+
+#include <stdint.h>
+#include "e2e.h"
+
+/* A classical CAN frame with its receive time, as every source yields it. */
+typedef struct zmpd_frame {
+    int64_t t_ns;        /* receive time, ns since the epoch (or the log's) */
+    uint32_t id;         /* 11- or 29-bit id, or error class for error frames */
+    uint8_t len;         /* 0..8 */
+    uint8_t flags;       /* ZMPD_FRAME_* */
+    uint8_t data[8];
+} zmpd_frame;
+
+#define ZMPD_FRAME_EFF 0x01u   /* 29-bit id */
+#define ZMPD_FRAME_RTR 0x02u   /* remote request */
+#define ZMPD_FRAME_ERR 0x04u   /* error frame: id is the CAN_ERR_* class mask */
+
+/* The inputs zmpd listens to, in the order of the supervision tables. */
+typedef enum zmpd_input {
+    ZMPD_IN_STEERING = 0,
+    ZMPD_IN_SPEED,
+    ZMPD_IN_IMU,
+    ZMPD_IN_ATTITUDE,
+    ZMPD_IN_ROAD,
+    ZMPD_IN_COUNT
+} zmpd_input;
+
+/* Inputs without which zmpd is DEGRADED. */
+#define ZMPD_IN_REQUIRED ((1u << ZMPD_IN_STEERING) | (1u << ZMPD_IN_SPEED) | \
+                          (1u << ZMPD_IN_IMU))
+
+const char *zmpd_input_name(zmpd_input in);
+/* CAN id of an input and its cycle time from the DBC, ns. */
+uint32_t zmpd_input_id(zmpd_input in);
+int64_t zmpd_input_cycle_ns(zmpd_input in);
+
+typedef struct zmpd_decoded {
+    zmpd_input input;
+    unsigned counter;
+    /* STEERING: v[0] road-wheel angle; VEHICLE_SPEED: v[0] speed;
+     * IMU: yaw rate, roll rate, lateral acceleration; IMU_ATTITUDE: roll;
+     * ROAD: bank.  SI units. */
+    double v[3];
+} zmpd_decoded;
+
+typedef enum zmpd_verdict {
+    ZMPD_V_OK = 0,
+    ZMPD_V_FOREIGN,        /* not one of our inputs (or an error/remote frame) */
+    ZMPD_V_BAD_LENGTH,
+    ZMPD_V_BAD_CRC,
+    ZMPD_V_OUT_OF_RANGE,
+    ZMPD_V_COUNTER_JUMP,   /* from zmpd_supervise_frame() */
+    ZMPD_V_COUNT
+} zmpd_verdict;
+
+const char *zmpd_verdict_name(zmpd_verdict v);
+
+/* Stateless decode and check of one frame: length, CRC, then ranges. */
+zmpd_verdict zmpd_frame_decode(const zmpd_frame *f, zmpd_decoded *out);
+
+/* ---- supervision ------------------------------------------------------ */
+typedef struct zmpd_supervisor {
+    int stale_cycles;                    /* an input is stale after this many */
+    int64_t timeout_ns[ZMPD_IN_COUNT];
+    int64_t last_ns[ZMPD_IN_COUNT];      /* time of the last accepted frame */
+    unsigned have;                       /* bit per input: accepted, not stale */
+    zmpd_seq seq[ZMPD_IN_COUNT];
+} zmpd_supervisor;
+
+void zmpd_supervisor_init(zmpd_supervisor *s, int stale_cycles);
+/* Counter rule for a decoded frame at time t; on ZMPD_V_OK the input is
+ * fresh from t on. */
+zmpd_verdict zmpd_supervise_frame(zmpd_supervisor *s, const zmpd_decoded *d,
+                                  int64_t t_ns);
+/* Mark inputs stale whose last frame is older than their timeout at t;
+ * returns the bit mask of inputs that went stale now. */
+unsigned zmpd_supervise_tick(zmpd_supervisor *s, int64_t t_ns);
+static inline int zmpd_supervisor_required_ok(const zmpd_supervisor *s)
+{
+    return (s->have & ZMPD_IN_REQUIRED) == ZMPD_IN_REQUIRED;
+}
+
+/* ---- output messages -------------------------------------------------- */
+typedef enum zmpd_state {
+    ZMPD_STATE_OK = 0, ZMPD_STATE_WARNING = 1, ZMPD_STATE_INTERVENING = 2,
+    ZMPD_STATE_DEGRADED = 3
+} zmpd_state;
+
+const char *zmpd_state_name(zmpd_state s);
+
+typedef struct zmpd_status_msg {
+    double yzmp_now, yzmp_preview;   /* normalised; saturated to the DBC range */
+    double horizon;                  /* s */
+    double time_to_lift;             /* s; < 0: none */
+    zmpd_state state;
+    unsigned imu_counter;
+} zmpd_status_msg;
+
+typedef struct zmpd_diag_msg {
+    unsigned bad_length, bad_crc, counter_jumps, stale_inputs, out_of_range,
+             bus_errors, overruns;   /* saturated to the DBC range */
+} zmpd_diag_msg;
+
+/* Encoders fill a whole frame (id, length, data with Counter and Crc). */
+void zmpd_encode_status(const zmpd_status_msg *m, unsigned counter,
+                        zmpd_frame *f);
+void zmpd_encode_correction(double steer_request, int active, int strategy,
+                            unsigned counter, zmpd_frame *f);
+void zmpd_encode_diag(const zmpd_diag_msg *m, unsigned counter, zmpd_frame *f);
+
+#endif /* ZMPD_FRAMES_H */

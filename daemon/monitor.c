@@ -1,0 +1,426 @@
+/*
+ * monitor.c - the pipeline every frame goes through, live or replayed.
+ *
+ * On each valid IMU frame: one observer step at the current speed, the
+ * reduced state into the preview table at horizons 0..H (yZMP now, time to
+ * lift, yZMP previewed H ahead), the shared guard of lib/guard.c, then
+ * ZMP_CORRECTION (while a correction runs, and once more to release it) and
+ * ZMP_STATUS, in that order, so that a peer waiting for the status already
+ * holds the correction of the same sample.
+ */
+#include <errno.h>
+#include <math.h>
+#include <string.h>
+#include "monitor.h"
+
+#define NS 1000000000LL
+/* Past this gap (a log pause, a clock step) the timers restart from now
+ * instead of replaying every missed period. */
+#define MAX_TIMER_LAG_NS (2 * NS)
+
+int zmpd_model_build(zmpd_model *m, const zmpd_config *c, char *err, size_t errlen)
+{
+    memset(m, 0, sizeof *m);
+    zmp_error e;
+    int rc = zmp_vehicle_load(c->vehicle, &m->vehicle, &e);
+    if (rc != ZMP_OK) {
+        snprintf(err, errlen, "%s", e.message[0] ? e.message : zmp_strerror(rc));
+        return -1;
+    }
+    zmp_table_config tc;
+    zmp_table_config_default(&tc);
+    tc.kind = c->model;
+    tc.speeds = c->speeds;
+    tc.dt = 0.0;
+    tc.horizons.start = 0.0;
+    if (c->horizon > 0.0) {
+        tc.horizons.n = c->ttl_steps + 1;
+        tc.horizons.step = c->horizon / c->ttl_steps;
+    } else {
+        tc.horizons.n = 1;
+        tc.horizons.step = 0.0;
+    }
+    rc = zmp_table_build(&m->vehicle, &tc, &m->table);
+    if (rc != ZMP_OK) {
+        snprintf(err, errlen, "%s: preview table: %s", c->vehicle, zmp_strerror(rc));
+        zmpd_model_free(m);
+        return -1;
+    }
+    zmp_observer_config oc = c->observer;
+    oc.dt = c->imu_period;
+    oc.speeds = c->speeds;
+    rc = zmp_observer_build(&m->vehicle, &oc, &m->gains);
+    if (rc != ZMP_OK) {
+        snprintf(err, errlen, "%s: observer gains: %s", c->vehicle, zmp_strerror(rc));
+        zmpd_model_free(m);
+        return -1;
+    }
+    if (m->gains.nr != m->table.nr) {
+        snprintf(err, errlen, "the observer estimates %d states, the tables need %d "
+                 "(use model = roll)", m->gains.nr, m->table.nr);
+        zmpd_model_free(m);
+        return -1;
+    }
+    m->n_h = tc.horizons.n;
+    m->h_step = tc.horizons.step;
+    m->built = 1;
+    return 0;
+}
+
+void zmpd_model_free(zmpd_model *m)
+{
+    zmp_table_free(&m->table);
+    zmp_observer_free(&m->gains);
+    m->built = 0;
+}
+
+/* ---- output ------------------------------------------------------------ */
+static void emit(zmpd_monitor *m, zmpd_frame *f, int64_t t)
+{
+    f->t_ns = t;
+    int r = m->sink.write(m->sink.ctx, f);
+    if (r == 0)
+        return;
+    m->total.tx_fail++;
+    /* A full transmit queue loses a frame: an overrun.  Without a link the
+     * loss is already counted, as a link loss. */
+    if (r == -ENOBUFS || r == -EIO) {
+        m->interval.overruns++;
+        zmpd_log_limited(&m->rl[ZMPD_RL_TX], t, ZMPD_LOG_WARNING,
+                         "cannot send frame %03X: %s", (unsigned)f->id, strerror(-r));
+    }
+}
+
+static void send_status(zmpd_monitor *m, const zmpd_status_msg *st, int64_t t)
+{
+    zmpd_frame f;
+    zmpd_encode_status(st, m->ctr_status, &f);
+    m->ctr_status = (m->ctr_status + 1) % ZMPD_E2E_COUNTER_MOD;
+    m->last = *st;
+    m->total.status_out++;
+    emit(m, &f, t);
+}
+
+static void send_correction(zmpd_monitor *m, double steer, int active, int64_t t)
+{
+    zmpd_frame f;
+    zmpd_encode_correction(steer, active, (int)m->cfg->guard.strategy,
+                           m->ctr_corr, &f);
+    m->ctr_corr = (m->ctr_corr + 1) % ZMPD_E2E_COUNTER_MOD;
+    m->corr_active = active;
+    m->total.correction_out++;
+    emit(m, &f, t);
+}
+
+static void set_state(zmpd_monitor *m, zmpd_state s, int64_t t, const char *why)
+{
+    if (s == m->state)
+        return;
+    zmpd_log_level lvl = (s == ZMPD_STATE_DEGRADED || m->state == ZMPD_STATE_DEGRADED)
+                       ? ZMPD_LOG_NOTICE : ZMPD_LOG_INFO;
+    zmpd_log_limited(&m->rl[ZMPD_RL_STATE], t, lvl, "state %s -> %s%s%s",
+                     zmpd_state_name(m->state), zmpd_state_name(s),
+                     why ? ": " : "", why ? why : "");
+    m->state = s;
+}
+
+/* No estimate to trust: forget it, and hand steering back at once. */
+static void degrade(zmpd_monitor *m, int64_t t, const char *why)
+{
+    zmp_guard_reset(&m->guard);
+    zmp_observer_reset(&m->obs);
+    if (m->corr_active)
+        send_correction(m, m->steer, 0, t);
+    set_state(m, ZMPD_STATE_DEGRADED, t, why);
+}
+
+static zmpd_status_msg degraded_status(const zmpd_monitor *m)
+{
+    zmpd_status_msg st = {
+        .yzmp_now = 0.0, .yzmp_preview = 0.0, .horizon = m->cfg->horizon,
+        .time_to_lift = -1.0, .state = ZMPD_STATE_DEGRADED,
+        .imu_counter = m->imu_counter
+    };
+    return st;
+}
+
+static const char *missing_inputs(const zmpd_monitor *m)
+{
+    unsigned have = m->sup.have;
+    if (!(have & (1u << ZMPD_IN_IMU)))
+        return "no valid IMU";
+    if (!(have & (1u << ZMPD_IN_STEERING)))
+        return "no valid STEERING";
+    return "no valid VEHICLE_SPEED";
+}
+
+/* ---- the IMU sample ------------------------------------------------------ */
+static void on_imu(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
+{
+    const zmpd_model *md = m->model;
+    m->total.imu++;
+    m->imu_counter = d->counter;
+    if (!zmpd_supervisor_required_ok(&m->sup)) {
+        m->total.degraded_imu++;
+        degrade(m, t_ns, missing_inputs(m));
+        zmpd_status_msg st = degraded_status(m);
+        send_status(m, &st, t_ns);
+        return;
+    }
+    const int have_roll = (m->sup.have & (1u << ZMPD_IN_ATTITUDE)) != 0;
+    const double bank = (m->sup.have & (1u << ZMPD_IN_ROAD)) ? m->bank : 0.0;
+    const double u[ZMP_NU] = { m->steer, bank };
+    const double z[ZMP_NM] = { d->v[0], d->v[1], d->v[2], have_roll ? m->roll : 0.0 };
+    zmp_speed_pos pos;
+    if (zmp_table_locate(&md->table, m->speed, &pos) != ZMP_OK ||
+        zmp_observer_step(&md->gains, &m->obs, m->speed, u, z, have_roll) != ZMP_OK) {
+        m->total.degraded_imu++;
+        degrade(m, t_ns, "speed outside the tables");
+        zmpd_status_msg st = degraded_status(m);
+        send_status(m, &st, t_ns);
+        return;
+    }
+
+    /* Previewed yZMP on the horizon lattice: the first point at or beyond
+     * |1| gives the time to lift, interpolated inside its interval. */
+    const double *xr = m->obs.x;
+    double y_now = zmp_table_eval_at(&md->table, &pos, 0, xr, u);
+    double y_prev = y_now, ttl = fabs(y_now) >= 1.0 ? 0.0 : -1.0;
+    double a_prev = fabs(y_now);
+    for (int ih = 1; ih < md->n_h; ih++) {
+        y_prev = zmp_table_eval_at(&md->table, &pos, ih, xr, u);
+        double a = fabs(y_prev);
+        if (ttl < 0.0 && a >= 1.0)
+            ttl = md->h_step * ((ih - 1) + (1.0 - a_prev) / (a - a_prev));
+        a_prev = a;
+    }
+
+    const double t = (double)(t_ns - m->t0_ns) * 1e-9;
+    zmp_guard_out out;
+    if (zmp_guard_step(&m->guard, t, y_prev, m->steer, &out) != ZMP_OK) {
+        /* Non-finite numbers from the estimate: do not act on them. */
+        m->total.degraded_imu++;
+        degrade(m, t_ns, "estimate not finite");
+        zmpd_status_msg st = degraded_status(m);
+        send_status(m, &st, t_ns);
+        return;
+    }
+    if (out.triggered) {
+        m->total.triggers++;
+        zmpd_log(ZMPD_LOG_INFO, "correction %s started at t=%.3f s: previewed yZMP %.3f",
+                 zmpd_strategy_name(m->cfg->guard.strategy), t, y_prev);
+    }
+    if (out.active) {
+        double req = zmp_guard_command(&m->guard, t + m->cfg->imu_period, m->steer);
+        send_correction(m, req, 1, t_ns);
+    } else if (m->corr_active) {
+        send_correction(m, m->steer, 0, t_ns);
+    }
+    zmpd_state s = out.active ? ZMPD_STATE_INTERVENING
+                 : out.warning ? ZMPD_STATE_WARNING : ZMPD_STATE_OK;
+    set_state(m, s, t_ns, NULL);
+    zmpd_status_msg st = {
+        .yzmp_now = y_now, .yzmp_preview = y_prev, .horizon = m->cfg->horizon,
+        .time_to_lift = ttl, .state = s, .imu_counter = d->counter
+    };
+    send_status(m, &st, t_ns);
+}
+
+/* ---- frames ------------------------------------------------------------- */
+static void bus_error(zmpd_monitor *m, const zmpd_frame *f)
+{
+    m->total.bus_errors++;
+    m->interval.bus_errors++;
+    if (f->id & 0x40u) {    /* CAN_ERR_BUSOFF */
+        m->total.bus_off++;
+        zmpd_log_limited(&m->rl[ZMPD_RL_BUS], f->t_ns, ZMPD_LOG_WARNING,
+                         "bus off (error class 0x%03X)", (unsigned)f->id);
+    } else {
+        zmpd_log_limited(&m->rl[ZMPD_RL_BUS], f->t_ns, ZMPD_LOG_WARNING,
+                         "CAN error frame, class 0x%03X, data %02X %02X %02X %02X",
+                         (unsigned)f->id, f->data[1], f->data[2], f->data[3], f->data[4]);
+    }
+}
+
+static void count_bad(zmpd_monitor *m, zmpd_verdict v, const zmpd_frame *f)
+{
+    switch (v) {
+    case ZMPD_V_BAD_LENGTH:
+        m->total.bad_length++;
+        m->interval.bad_length++;
+        break;
+    case ZMPD_V_BAD_CRC:
+        m->total.bad_crc++;
+        m->interval.bad_crc++;
+        break;
+    case ZMPD_V_OUT_OF_RANGE:
+        m->total.out_of_range++;
+        m->interval.out_of_range++;
+        break;
+    case ZMPD_V_COUNTER_JUMP:
+        m->total.counter_jumps++;
+        m->interval.counter_jumps++;
+        break;
+    default:
+        m->total.foreign++;
+        return;
+    }
+    zmpd_log_limited(&m->rl[ZMPD_RL_FRAME], f->t_ns, ZMPD_LOG_WARNING,
+                     "dropped frame %03X: %s", (unsigned)f->id, zmpd_verdict_name(v));
+}
+
+void zmpd_monitor_frame(zmpd_monitor *m, const zmpd_frame *f)
+{
+    zmpd_monitor_advance(m, f->t_ns);
+    m->total.frames++;
+    if (f->flags & ZMPD_FRAME_ERR) {
+        bus_error(m, f);
+        return;
+    }
+    zmpd_decoded d;
+    zmpd_verdict v = zmpd_frame_decode(f, &d);
+    if (v == ZMPD_V_OK)
+        v = zmpd_supervise_frame(&m->sup, &d, f->t_ns);
+    if (v != ZMPD_V_OK) {
+        count_bad(m, v, f);
+        return;
+    }
+    switch (d.input) {
+    case ZMPD_IN_STEERING: m->steer = d.v[0]; break;
+    case ZMPD_IN_SPEED:    m->speed = d.v[0]; break;
+    case ZMPD_IN_ATTITUDE: m->roll = d.v[0]; break;
+    case ZMPD_IN_ROAD:     m->bank = d.v[0]; break;
+    case ZMPD_IN_IMU:      on_imu(m, &d, f->t_ns); break;
+    default: break;
+    }
+}
+
+/* ---- timers ----------------------------------------------------------- */
+static void tick(zmpd_monitor *m, int64_t t)
+{
+    unsigned went = zmpd_supervise_tick(&m->sup, t);
+    for (int i = 0; i < ZMPD_IN_COUNT; i++) {
+        if (!(went & (1u << i)))
+            continue;
+        m->total.stale++;
+        m->interval.stale_inputs++;
+        zmpd_log_limited(&m->rl[ZMPD_RL_FRAME], t, ZMPD_LOG_WARNING,
+                         "input %s stale: no valid frame for %d cycle times",
+                         zmpd_input_name((zmpd_input)i), m->sup.stale_cycles);
+    }
+    if (went & ZMPD_IN_REQUIRED)
+        degrade(m, t, missing_inputs(m));
+    /* Without IMU frames there is no sample to answer: the timer reports
+     * DEGRADED at the IMU rate so that peers still see a status. */
+    if (!(m->sup.have & (1u << ZMPD_IN_IMU))) {
+        degrade(m, t, missing_inputs(m));
+        zmpd_status_msg st = degraded_status(m);
+        send_status(m, &st, t);
+    }
+}
+
+static void send_diag(zmpd_monitor *m, int64_t t)
+{
+    zmpd_frame f;
+    zmpd_encode_diag(&m->interval, m->ctr_diag, &f);
+    m->ctr_diag = (m->ctr_diag + 1) % ZMPD_E2E_COUNTER_MOD;
+    memset(&m->interval, 0, sizeof m->interval);
+    m->total.diag_out++;
+    emit(m, &f, t);
+}
+
+void zmpd_monitor_advance(zmpd_monitor *m, int64_t now)
+{
+    if (!m->have_time) {
+        m->have_time = 1;
+        m->t0_ns = now;
+        m->next_tick_ns = now + m->period_ns;
+        m->next_diag_ns = now + NS;
+        return;
+    }
+    if (now < m->next_tick_ns - MAX_TIMER_LAG_NS) {   /* clock went back */
+        m->next_tick_ns = now + m->period_ns;
+        m->next_diag_ns = now + NS;
+    }
+    if (now - m->next_tick_ns > MAX_TIMER_LAG_NS)
+        m->next_tick_ns = now;
+    while (m->next_tick_ns <= now) {
+        tick(m, m->next_tick_ns);
+        m->next_tick_ns += m->period_ns;
+    }
+    if (now - m->next_diag_ns > MAX_TIMER_LAG_NS)
+        m->next_diag_ns = now;
+    while (m->next_diag_ns <= now) {
+        send_diag(m, m->next_diag_ns);
+        m->next_diag_ns += NS;
+    }
+}
+
+void zmpd_monitor_kernel_drops(zmpd_monitor *m, int64_t now, uint32_t n)
+{
+    if (n == 0)
+        return;
+    m->total.kernel_drops += n;
+    m->interval.overruns += n;
+    zmpd_log_limited(&m->rl[ZMPD_RL_BUS], now, ZMPD_LOG_WARNING,
+                     "kernel dropped %u received frames (receive queue full)", n);
+}
+
+void zmpd_monitor_link_lost(zmpd_monitor *m, int64_t now, int err)
+{
+    m->total.link_losses++;
+    m->interval.bus_errors++;
+    zmpd_log(ZMPD_LOG_WARNING, "interface %s lost: %s; retrying every second",
+             m->cfg->interface, strerror(err < 0 ? -err : err));
+    (void)now;
+}
+
+int zmpd_monitor_init(zmpd_monitor *m, const zmpd_config *c,
+                      const zmpd_model *model, zmpd_sink sink)
+{
+    memset(m, 0, sizeof *m);
+    m->cfg = c;
+    m->sink = sink;
+    m->period_ns = (int64_t)llround(c->imu_period * 1e9);
+    if (m->period_ns <= 0)
+        return -1;
+    zmpd_supervisor_init(&m->sup, c->stale_cycles);
+    for (int i = 0; i < ZMPD_RL_COUNT; i++)
+        zmpd_ratelimit_init(&m->rl[i], NS);
+    zmpd_ratelimit_init(&m->rl[ZMPD_RL_STATE], NS / 10);
+    m->state = ZMPD_STATE_DEGRADED;   /* until the first valid inputs */
+    m->last = degraded_status(m);
+    if (zmp_guard_init(&m->guard, &c->guard) != ZMP_OK)
+        return -1;
+    zmpd_monitor_set_model(m, model);
+    return 0;
+}
+
+void zmpd_monitor_set_model(zmpd_monitor *m, const zmpd_model *model)
+{
+    m->model = model;
+    zmp_observer_reset(&m->obs);
+    zmp_guard_reset(&m->guard);
+}
+
+void zmpd_monitor_log_stats(const zmpd_monitor *m)
+{
+    const zmpd_counts *c = &m->total;
+    zmpd_log(ZMPD_LOG_NOTICE,
+             "stats: state=%s frames=%llu imu=%llu foreign=%llu bad_length=%llu "
+             "bad_crc=%llu counter_jumps=%llu out_of_range=%llu stale=%llu "
+             "bus_errors=%llu bus_off=%llu link_losses=%llu kernel_drops=%llu "
+             "tx_fail=%llu status=%llu correction=%llu diag=%llu degraded_imu=%llu "
+             "triggers=%llu yzmp_now=%.3f yzmp_preview=%.3f",
+             zmpd_state_name(m->state),
+             (unsigned long long)c->frames, (unsigned long long)c->imu,
+             (unsigned long long)c->foreign, (unsigned long long)c->bad_length,
+             (unsigned long long)c->bad_crc, (unsigned long long)c->counter_jumps,
+             (unsigned long long)c->out_of_range, (unsigned long long)c->stale,
+             (unsigned long long)c->bus_errors, (unsigned long long)c->bus_off,
+             (unsigned long long)c->link_losses, (unsigned long long)c->kernel_drops,
+             (unsigned long long)c->tx_fail, (unsigned long long)c->status_out,
+             (unsigned long long)c->correction_out, (unsigned long long)c->diag_out,
+             (unsigned long long)c->degraded_imu, (unsigned long long)c->triggers,
+             m->last.yzmp_now, m->last.yzmp_preview);
+}

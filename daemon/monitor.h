@@ -1,0 +1,80 @@
+/*
+ * monitor.h - zmpd's per-frame pipeline, independent of where frames come
+ * from: supervision, observer, current and previewed yZMP, time to lift,
+ * the shared guard, and the output frames.  Everything is preallocated:
+ * after zmpd_model_build() nothing allocates.
+ */
+#ifndef ZMPD_MONITOR_H
+#define ZMPD_MONITOR_H
+
+#include <stdint.h>
+#include "bus.h"
+#include "config.h"
+#include "frames.h"
+#include "log.h"
+#include "zmp.h"
+
+/* What a vehicle file turns into at start-up and on SIGHUP. */
+typedef struct zmpd_model {
+    zmp_vehicle vehicle;
+    zmp_table table;              /* horizons 0, H/n, ..., H */
+    zmp_observer_gains gains;
+    int n_h;                      /* number of horizons in the table */
+    double h_step;                /* s; 0 when H = 0 */
+    int built;
+} zmpd_model;
+
+/* ALLOCATES.  On failure the model is left empty (free-able) and err,
+ * when not NULL, says why. */
+int zmpd_model_build(zmpd_model *m, const zmpd_config *c, char *err, size_t errlen);
+void zmpd_model_free(zmpd_model *m);
+
+/* Totals since start (SIGUSR1, --stats). */
+typedef struct zmpd_counts {
+    uint64_t frames, imu, foreign, bad_length, bad_crc, counter_jumps,
+             out_of_range, stale, bus_errors, bus_off, link_losses,
+             kernel_drops, tx_fail, status_out, correction_out, diag_out,
+             degraded_imu, triggers;
+} zmpd_counts;
+
+enum { ZMPD_RL_FRAME, ZMPD_RL_BUS, ZMPD_RL_TX, ZMPD_RL_STATE, ZMPD_RL_COUNT };
+
+typedef struct zmpd_monitor {
+    const zmpd_config *cfg;
+    const zmpd_model *model;
+    zmpd_sink sink;
+    zmpd_supervisor sup;
+    zmp_observer obs;
+    zmp_guard guard;
+
+    double steer, speed, bank, roll;   /* latest accepted inputs */
+    int corr_active;                   /* last ZMP_CORRECTION said Active */
+    zmpd_state state;
+    zmpd_status_msg last;              /* last status sent */
+
+    int have_time;
+    int64_t t0_ns;                     /* time origin of the guard's clock */
+    int64_t period_ns, next_tick_ns, next_diag_ns;
+    unsigned ctr_status, ctr_corr, ctr_diag;
+    unsigned imu_counter;
+
+    zmpd_counts total;
+    zmpd_diag_msg interval;            /* since the last ZMP_DIAG */
+    zmpd_ratelimit rl[ZMPD_RL_COUNT];
+} zmpd_monitor;
+
+int zmpd_monitor_init(zmpd_monitor *m, const zmpd_config *c,
+                      const zmpd_model *model, zmpd_sink sink);
+/* Swap in a rebuilt model (SIGHUP): observer and guard start over. */
+void zmpd_monitor_set_model(zmpd_monitor *m, const zmpd_model *model);
+/* One received frame (any id, error frames too), at f->t_ns. */
+void zmpd_monitor_frame(zmpd_monitor *m, const zmpd_frame *f);
+/* Run the supervision ticks (IMU period) and the 1 Hz ZMP_DIAG due up to
+ * now.  Called before every frame and by the live loop's timer. */
+void zmpd_monitor_advance(zmpd_monitor *m, int64_t now_ns);
+/* Events outside the frames themselves. */
+void zmpd_monitor_kernel_drops(zmpd_monitor *m, int64_t now_ns, uint32_t n);
+void zmpd_monitor_link_lost(zmpd_monitor *m, int64_t now_ns, int err);
+void zmpd_monitor_log_stats(const zmpd_monitor *m);
+
+#endif /* ZMPD_MONITOR_H */

@@ -1,0 +1,154 @@
+/*
+ * zmpd.c - the zmp rollover monitor daemon: options and start-up.
+ */
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+#include "app.h"
+#include "log.h"
+#include "zmp.h"
+
+static void usage(FILE *fp)
+{
+    fprintf(fp,
+"Usage: zmpd [options]\n"
+"       zmpd --replay FILE [-o FILE] [options]\n"
+"\n"
+"Watch a CAN bus for rollover risk: estimate the roll state from IMU,\n"
+"STEERING and VEHICLE_SPEED frames (dbc/zmp.dbc), preview the lateral\n"
+"zero-moment point, and send ZMP_STATUS after every IMU frame, ZMP_CORRECTION\n"
+"while correcting, and ZMP_DIAG every second.\n"
+"\n"
+"Options:\n"
+"  -i, --interface IFACE  CAN interface (default vcan0)\n"
+"  -m, --vehicle FILE     vehicle INI file (default %s)\n"
+"  -c, --config FILE      daemon INI file (see zmpd.ini); options override it\n"
+"  -H, --horizon S        preview horizon in seconds, 0..2.55 (default 0.4)\n"
+"  -s, --strategy NAME    return (correction #1), counter (#2) or none\n"
+"  -l, --log-level LEVEL  err, warning, notice, info (default) or debug\n"
+"  -v, --verbose          same as --log-level debug\n"
+"  -r, --replay FILE      offline: read a candump -L log (- for stdin), write\n"
+"                         the output frames as a candump -L log\n"
+"  -o, --output FILE      replay output (default stdout)\n"
+"      --stats            log the counters at the end of a replay\n"
+"  -h, --help             this help\n"
+"      --version          version\n"
+"\n"
+"Signals: SIGHUP reloads the vehicle file, SIGUSR1 logs the counters,\n"
+"SIGINT/SIGTERM exit (status 128 + signal).\n"
+"\n"
+"Examples:\n"
+"  zmpd -i can0 --vehicle /etc/zmp/truck.ini --horizon 0.4\n"
+"  zmpd -i vcan0 --strategy counter --config /etc/zmp/zmpd.ini\n"
+"  zmpd --replay maneuver.log -o zmpd-out.log --stats\n"
+"  candump -L vcan0 | zmpd --replay - | grep ' 180#'\n",
+            ZMPD_DEFAULT_VEHICLE);
+}
+
+enum { OPT_VERSION = 1000, OPT_STATS };
+
+int main(int argc, char **argv)
+{
+    static const struct option longopts[] = {
+        { "interface", required_argument, NULL, 'i' },
+        { "vehicle", required_argument, NULL, 'm' },
+        { "config", required_argument, NULL, 'c' },
+        { "horizon", required_argument, NULL, 'H' },
+        { "strategy", required_argument, NULL, 's' },
+        { "log-level", required_argument, NULL, 'l' },
+        { "verbose", no_argument, NULL, 'v' },
+        { "replay", required_argument, NULL, 'r' },
+        { "output", required_argument, NULL, 'o' },
+        { "stats", no_argument, NULL, OPT_STATS },
+        { "help", no_argument, NULL, 'h' },
+        { "version", no_argument, NULL, OPT_VERSION },
+        { NULL, 0, NULL, 0 }
+    };
+    /* Options are kept as given and applied after the config file, so the
+     * command line wins whatever the order. */
+    const char *opt_key[16];
+    const char *opt_val[16];
+    int n_opt = 0;
+    const char *config = NULL, *replay = NULL, *output = NULL;
+    int stats = 0, c;
+
+    while ((c = getopt_long(argc, argv, "i:m:c:H:s:l:vr:o:h", longopts, NULL)) != -1) {
+        const char *key = NULL;
+        switch (c) {
+        case 'i': key = "interface"; break;
+        case 'm': key = "vehicle"; break;
+        case 'H': key = "horizon"; break;
+        case 's': key = "strategy"; break;
+        case 'l': key = "log_level"; break;
+        case 'v': key = "log_level"; optarg = (char *)"debug"; break;
+        case 'c': config = optarg; break;
+        case 'r': replay = optarg; break;
+        case 'o': output = optarg; break;
+        case OPT_STATS: stats = 1; break;
+        case 'h': usage(stdout); return 0;
+        case OPT_VERSION: printf("zmpd %s\n", ZMP_VERSION); return 0;
+        default: usage(stderr); return 2;
+        }
+        if (key && n_opt < 16) {
+            opt_key[n_opt] = key;
+            opt_val[n_opt++] = optarg;
+        }
+    }
+    if (optind < argc) {
+        fprintf(stderr, "zmpd: unexpected argument '%s'\n", argv[optind]);
+        usage(stderr);
+        return 2;
+    }
+    if (output && !replay) {
+        fprintf(stderr, "zmpd: --output needs --replay\n");
+        return 2;
+    }
+
+    zmpd_log_use_prefix(getenv("JOURNAL_STREAM") != NULL);
+    static zmpd_config cfg;
+    char err[600];
+    zmpd_config_default(&cfg);
+    if (config && zmpd_config_load(config, &cfg, err, sizeof err) < 0) {
+        fprintf(stderr, "zmpd: %s\n", err);
+        return 2;
+    }
+    for (int i = 0; i < n_opt; i++) {
+        if (zmpd_config_set(&cfg, "zmpd", opt_key[i], opt_val[i], err, sizeof err) < 0) {
+            fprintf(stderr, "zmpd: %s\n", err);
+            return 2;
+        }
+    }
+    if (zmpd_config_check(&cfg, err, sizeof err) < 0) {
+        fprintf(stderr, "zmpd: %s\n", err);
+        return 2;
+    }
+    zmpd_log_set_level((zmpd_log_level)cfg.log_level);
+
+    if (replay) {
+        if (zmpd_replay(&cfg, replay, output, stats, err, sizeof err) < 0) {
+            zmpd_log(ZMPD_LOG_ERR, "%s", err);
+            return 1;
+        }
+        return 0;
+    }
+
+    static zmpd_app app;
+    if (zmpd_app_init(&app, &cfg, err, sizeof err) < 0) {
+        zmpd_log(ZMPD_LOG_ERR, "%s", err);
+        return 1;
+    }
+    zmpd_log(ZMPD_LOG_NOTICE, "zmpd %s: vehicle '%s', horizon %.3f s, strategy %s, "
+             "tables %zu bytes", ZMP_VERSION, app.model[0].vehicle.name, cfg.horizon,
+             zmpd_strategy_name(cfg.guard.strategy), app.model[0].table.bytes);
+    if (zmpd_app_setup(&app, err, sizeof err) < 0) {
+        zmpd_log(ZMPD_LOG_ERR, "%s", err);
+        zmpd_app_free(&app);
+        return 1;
+    }
+    int rc = zmpd_app_run(&app);
+    zmpd_monitor_log_stats(&app.mon);
+    zmpd_app_free(&app);
+    return rc;
+}

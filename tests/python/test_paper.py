@@ -1,0 +1,145 @@
+"""zmptools.paper / report on small synthetic CSVs of the CLI's documented format:
+parsing, the grid, the measures the report compares, and a full --cached run
+that draws every figure and writes REPORT.md."""
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tools"))
+
+from zmptools import paper, report  # noqa: E402
+
+HEADER = ("maneuver,speed_mps,bank_deg,amplitude_deg,frequency_hz,min_preview_s,status,"
+          "peak_uncorrected,peak_at_min_preview")
+
+
+def cell(a, f, scale=1.0, shift=0.0):
+    """A made-up but paper-shaped cell: preview falls with f, rises with |A|."""
+    peak = abs(a) / 6.0 * scale
+    if peak < 1.0:
+        return "", "no_rollover", peak, ""
+    t = round(shift + 0.1 + 0.5 * math.sqrt(abs(a) / 24.0) * (0.15 / f) ** 0.6, 2)
+    if t > 1.5:
+        return "", "not_preventable", peak, ""
+    return f"{t:.2f}", "found", peak, "0.975"
+
+
+def sweep_csv(amps, freqs, maneuver=1, speeds=(26.8,), bank=8.0, **kw):
+    lines = [HEADER]
+    for u in speeds:
+        for a in amps:
+            for f in freqs:
+                t, st, pk, pm = cell(a, f, shift=kw.get("shift", 0.0) + (0.03 if u < 16 else 0.0),
+                                     scale=kw.get("scale", 1.0))
+                lines.append(f"{maneuver},{u},{bank},{a},{f},{t},{st},{pk:.4f},{pm}")
+    return "\n".join(lines) + "\n"
+
+
+AMPS = [-24, -16, -8, -4]
+FREQS = [0.15, 0.3, 0.55, 0.9, 1.2]
+
+
+def write_synthetic(data: Path) -> None:
+    data.mkdir(parents=True)
+    shifts = {"grid1": 0, "grid2": -0.1, "grid1_lag": 0.01, "grid2_lag": -0.09, "grid1_trim": 0.02,
+              "grid1_bank0": -0.06, "grid1_bank4": -0.06}
+    for name in paper.GRIDS:
+        scale = {"grid1_v2": 0.7, "grid1_v3": 0.4, "grid1_bank0": 0.8}.get(name, 1.0)
+        (data / f"{name}.csv").write_text(sweep_csv(AMPS, FREQS, shift=shifts.get(name, -0.05),
+                                                    scale=scale))
+    for m in (1, 2):
+        for suffix in ("", "_trim"):
+            (data / f"example{m}{suffix}.csv").write_text(sweep_csv([-8.5], [0.55], m))
+        pv = np.arange(0, 0.61, 0.01)
+        (data / f"peaks{m}.csv").write_text("preview_s,peak_now\n" + "".join(
+            f"{p:.2f},{1.4 - 1.3 * p:.4f}\n" for p in pv))
+        t = np.arange(0, 4, 0.01)
+        for suffix, state in (("", "RETURNING"), ("_off", "DRIVER")):
+            rows = [f"{x:.3f},{-0.15 * min(x, 1):.5f},{-1.2 * math.sin(x):.4f},"
+                    f"{-1.3 * math.sin(x + 0.3):.4f},{state if x > 0.8 else 'DRIVER'}" for x in t]
+            (data / f"sim{m}{suffix}.csv").write_text("t_s,steer_rad,yzmp_now,yzmp_preview,state\n"
+                                                      + "\n".join(rows) + "\n")
+    f = np.logspace(-2, 1, 50)
+    (data / "bode.csv").write_text("freq_hz,mag_now,phase_now_deg,mag_preview,phase_preview_deg\n"
+                                   + "".join(f"{x},{5 / (1 + x)},{-10 * x},{6 / (1 + x / 2)},{-5 * x}\n"
+                                             for x in f))
+    speeds = list(range(10, 41, 2))
+    (data / "speed_nolag.csv").write_text(sweep_csv([-23], [0.2], speeds=speeds))
+    lag = sweep_csv([-23], [0.2], speeds=speeds, shift=0.01)
+    (data / "speed_lag.csv").write_text(lag)
+    for v, ssf, scale in (("v1", 0.654, 1.0), ("v2", 0.808, 0.7), ("v3", 1.155, 0.2)):
+        (data / f"info_{v}.txt").write_text(f"name x\nSSF {ssf}\n")
+        (data / f"ssf_{v}.csv").write_text(sweep_csv([-23], [0.16, 0.2], scale=scale,
+                                                     shift={"v1": 0, "v2": -0.1, "v3": 0}[v]))
+
+
+def test_read_csv_types_and_empty_cells():
+    cols = paper.read_csv(sweep_csv([-4, -24], [0.3]))
+    assert cols["amplitude_deg"].dtype == float
+    assert list(cols["status"]) == ["no_rollover", "found"]
+    assert math.isnan(cols["min_preview_s"][0]) and cols["min_preview_s"][1] > 0
+
+
+def test_read_csv_rejects_ragged_and_empty():
+    with pytest.raises(ValueError):
+        paper.read_csv("a,b\n1\n")
+    with pytest.raises(ValueError):
+        paper.read_csv("# only a comment\n")
+
+
+def test_grid_shape_lookup_and_counts():
+    g = paper.Grid.from_sweep(paper.read_csv(sweep_csv(AMPS, FREQS)))
+    assert g.preview.shape == (4, 5)
+    assert list(g.amplitudes) == [-24, -16, -8, -4]
+    assert g.count("no_rollover") == 5 and g.count("found") == 15 and g.cells == 20
+    t, st = g.at(-24, 0.15)
+    assert st == "found" and t == pytest.approx(float(cell(-24, 0.15)[0]))
+    assert g.at(-5, 0.15) == (pytest.approx(math.nan, nan_ok=True), "")
+
+
+def test_measures_follow_the_synthetic_trends():
+    g = paper.Grid.from_sweep(paper.read_csv(sweep_csv(AMPS, FREQS)))
+    n, ok, strict = report.trend(g, "frequency")
+    assert n == 12 and ok == n and strict == n
+    n, ok, _ = report.trend(g, "amplitude")
+    assert n == 10 and ok == n
+    mx, a, f = report.grid_max(g)
+    assert (a, f) == (-24, 0.15) and mx == pytest.approx(np.nanmax(g.preview))
+    g2 = paper.Grid.from_sweep(paper.read_csv(sweep_csv(AMPS, FREQS, shift=-0.1)))
+    d = report.paired(g, g2, fmax=0.8)
+    assert d.size == 9 and np.allclose(d, -0.1, atol=0.006)
+    assert report.band_share(g) == (15, 15)
+
+
+def test_trend_counts_a_violation():
+    text = sweep_csv([-24], [0.15, 0.3, 0.55]).replace(",0.3,0.", ",0.3,9.")
+    g = paper.Grid.from_sweep(paper.read_csv(text))
+    n, ok, _ = report.trend(g, "frequency")
+    assert (n, ok) == (2, 1)
+
+
+def test_ssf_from_info_and_ini(tmp_path):
+    assert paper.info_ssf("mass 3255 kg\nSSF: 0.654 (T_r/2h)\n") == 0.654
+    assert paper.info_ssf("nothing here") is None
+    ini = tmp_path / "v.ini"
+    ini.write_text("[vehicle]\nh = 1.234 ; m\nT_r = 1.615\n")
+    assert paper.ini_ssf(ini) == pytest.approx(0.654, abs=5e-4)
+
+
+def test_cached_run_draws_every_figure_and_the_report(tmp_path):
+    out = tmp_path / "paper"
+    write_synthetic(out / "data")
+    assert paper.main(["--out", str(out), "--cached"]) == 0
+    text = (out / "REPORT.md").read_text()
+    pngs = sorted(p.name for p in out.glob("*.png"))
+    assert len(pngs) == 15
+    for name in pngs:
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert f"]({name})" in text
+    assert "| 1 | (-8.5°, 0.55 Hz), correction #1" in text
+    assert "Agrees?" in text and "judged rows agree" in text

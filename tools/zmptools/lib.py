@@ -1,0 +1,401 @@
+"""ctypes binding to libzmp: the one vehicle model the tools share with zmpd.
+
+The structs below mirror lib/zmp.h and lib/zmp_analysis.h field for field;
+tests/python/test_lib.py checks their sizes against what the library
+computes.  Only what the tools use is bound.
+
+The library is found, in order, at $ZMP_LIB, at build/lib/libzmp.so of the
+source tree this package lives in, then by the system loader (an installed
+libzmp.so.0).
+"""
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import math
+import os
+from pathlib import Path
+
+NX = 6
+NX_LAG = 8
+NX_MAX = 8
+NU = 2
+NR_MAX = 6
+ROW_LEN = NR_MAX + NU
+
+X_Y, X_V, X_R, X_PHIDOT, X_PHI, X_PSI, X_FYF, X_FYR = range(8)
+U_DELTA, U_BANK = 0, 1
+
+MODEL_ROLL, MODEL_ROLL_LAG, MODEL_RIGID = 0, 1, 2
+BP_EXACT, BP_SERIES, BP_EULER_SUM = 0, 1, 2
+PROFILE_NONE, PROFILE_EVASIVE, PROFILE_FISHHOOK, PROFILE_SINE_DWELL = 0, 1, 2, 3
+STRATEGY_NONE, STRATEGY_RETURN, STRATEGY_COUNTER = 0, 1, 2
+GUARD_DRIVER, GUARD_RETURNING, GUARD_COUNTERING, GUARD_HOLD = 0, 1, 2, 3
+INITIAL_ZERO, INITIAL_TRIM = 0, 1
+
+_D = ctypes.c_double
+_I = ctypes.c_int
+
+
+class ZmpError(Exception):
+    """A libzmp call failed; status is the zmp_status code."""
+
+    def __init__(self, status: int, message: str):
+        super().__init__(message)
+        self.status = status
+
+
+class Error(ctypes.Structure):
+    _fields_ = [("status", _I), ("line", _I), ("file", ctypes.c_char * 256),
+                ("key", ctypes.c_char * 32), ("message", ctypes.c_char * 640)]
+
+
+class Vehicle(ctypes.Structure):
+    _fields_ = [("name", ctypes.c_char * 64)] + [
+        (n, _D) for n in ("m", "m_s", "a", "b", "h", "h_sr", "t_r", "i_xx",
+                          "i_yy", "i_zz", "i_xz", "i_yz", "c_f", "c_r",
+                          "k_phi", "d_phi", "g", "sigma_f", "sigma_r")]
+
+
+class Model(ctypes.Structure):
+    _fields_ = [("kind", _I), ("nx", _I), ("u", _D),
+                ("A", (_D * NX_MAX) * NX_MAX), ("B", (_D * NU) * NX_MAX),
+                ("c_acc", _D * NX_MAX), ("c_pos", _D * NX_MAX),
+                ("d_pos", _D * NU), ("half_track", _D)]
+
+
+class Rows(ctypes.Structure):
+    _fields_ = [("nx", _I), ("kx", _D * NX_MAX), ("ku", _D * NU),
+                ("h_bank", _D)]
+
+
+class Profile(ctypes.Structure):
+    _fields_ = [("kind", _I), ("amplitude", _D), ("frequency", _D),
+                ("offset", _D), ("start", _D), ("rate", _D), ("dwell", _D),
+                ("hold", _D)]
+
+
+class GuardConfig(ctypes.Structure):
+    _fields_ = [("strategy", _I), ("threshold", _D), ("warn", _D),
+                ("duration", _D), ("counter_amplitude", _D), ("rest", _D),
+                ("latch", _I)]
+
+
+class Guard(ctypes.Structure):
+    _fields_ = [("cfg", GuardConfig), ("state", _I), ("t0", _D), ("from_", _D),
+                ("to", _D), ("side", _I), ("corrections", _I),
+                ("t_trigger", _D)]
+
+
+class GuardOut(ctypes.Structure):
+    _fields_ = [("active", _I), ("warning", _I), ("triggered", _I),
+                ("state", _I)]
+
+
+class Scenario(ctypes.Structure):
+    _fields_ = [("kind", _I), ("speed", _D), ("bank", _D), ("dt", _D),
+                ("duration", _D), ("initial", _I)]
+
+
+class SimSample(ctypes.Structure):
+    _fields_ = [("t", _D), ("steer", _D), ("yzmp_now", _D),
+                ("yzmp_preview", _D), ("state", _I), ("active", _I),
+                ("x", ctypes.POINTER(_D))]
+
+
+class SimConfig(ctypes.Structure):
+    _fields_ = [("scn", Scenario), ("driver", Profile), ("strategy", _I),
+                ("preview", _D), ("threshold", _D),
+                ("correction_duration", _D)]
+
+
+class SimSummary(ctypes.Structure):
+    _fields_ = [("peak_now", _D), ("peak_pos", _D), ("peak_neg", _D),
+                ("t_peak", _D), ("t_trigger", _D), ("t_lift", _D),
+                ("samples", _I)]
+
+
+SIM_SINK = ctypes.CFUNCTYPE(_I, ctypes.c_void_p, ctypes.POINTER(SimSample))
+
+_MAT = (_D * NX_MAX) * NX_MAX
+_BMAT = (_D * NU) * NX_MAX
+
+
+def repo_root() -> Path | None:
+    """The source tree this package sits in (tools/zmptools/..), if any."""
+    root = Path(__file__).resolve().parents[2]
+    return root if (root / "lib" / "zmp.h").exists() else None
+
+
+def _find_library() -> str:
+    env = os.environ.get("ZMP_LIB")
+    if env:
+        return env
+    root = repo_root()
+    if root is not None:
+        cand = root / "build" / "lib" / "libzmp.so"
+        if cand.exists():
+            return str(cand)
+    found = ctypes.util.find_library("zmp")
+    if found:
+        return found
+    raise OSError("libzmp.so not found: build it (make) or set ZMP_LIB")
+
+
+def default_vehicle_path() -> str:
+    """The paper's truck: vehicles/gmc2500-1989.ini of the tree, or installed."""
+    root = repo_root()
+    cands = []
+    if root is not None:
+        cands.append(root / "vehicles" / "gmc2500-1989.ini")
+    cands += [Path(p) / "share/zmp/vehicles/gmc2500-1989.ini"
+              for p in ("/usr/local", "/usr")]
+    for c in cands:
+        if c.exists():
+            return str(c)
+    raise FileNotFoundError("no vehicle file found; pass --vehicle FILE")
+
+
+_lib = None
+
+
+def lib() -> ctypes.CDLL:
+    """The loaded library with every bound prototype declared."""
+    global _lib
+    if _lib is not None:
+        return _lib
+    L = ctypes.CDLL(_find_library())
+    P = ctypes.POINTER
+    protos = {
+        "zmp_strerror": (ctypes.c_char_p, [_I]),
+        "zmp_vehicle_load": (_I, [ctypes.c_char_p, P(Vehicle), P(Error)]),
+        "zmp_vehicle_ssf": (_D, [P(Vehicle)]),
+        "zmp_model_build": (_I, [P(Vehicle), _I, _D, P(Model)]),
+        "zmp_model_trim": (_I, [P(Model), _D, _D * NX_MAX, P(_D)]),
+        "zmp_discretize": (_I, [P(Model), _D, _MAT, _BMAT]),
+        "zmp_preview_rows": (_I, [P(Model), _D, _I, P(Rows)]),
+        "zmp_rows_eval": (_D, [P(Rows), P(_D), _D * NU]),
+        "zmp_yzmp_now": (_I, [P(Model), P(_D), _D * NU, P(_D)]),
+        "zmp_profile_default": (None, [P(Profile), _I]),
+        "zmp_profile_eval": (_D, [P(Profile), _D]),
+        "zmp_profile_end": (_D, [P(Profile)]),
+        "zmp_halfcos": (_D, [_D, _D, _D, _D, _D]),
+        "zmp_guard_config_default": (None, [P(GuardConfig)]),
+        "zmp_guard_init": (_I, [P(Guard), P(GuardConfig)]),
+        "zmp_guard_command": (_D, [P(Guard), _D, _D]),
+        "zmp_guard_step": (_I, [P(Guard), _D, _D, _D, P(GuardOut)]),
+        "zmp_guard_reset": (None, [P(Guard)]),
+        "zmp_scenario_default": (None, [P(Scenario)]),
+        "zmp_sim_config_default": (None, [P(SimConfig)]),
+        "zmp_simulate": (_I, [P(Vehicle), P(SimConfig), SIM_SINK, ctypes.c_void_p,
+                              P(SimSummary)]),
+    }
+    for name, (res, args) in protos.items():
+        f = getattr(L, name)
+        f.restype = res
+        f.argtypes = args
+    _lib = L
+    return L
+
+
+def strerror(status: int) -> str:
+    return lib().zmp_strerror(status).decode()
+
+
+def _check(status: int, what: str) -> None:
+    if status != 0:
+        raise ZmpError(status, f"{what}: {strerror(status)}")
+
+
+def load_vehicle(path: str | os.PathLike | None = None) -> Vehicle:
+    """Load and validate a vehicle INI file; ZmpError carries the library's
+    "file:line: key: what is wrong" message."""
+    if path is None:
+        path = default_vehicle_path()
+    v, err = Vehicle(), Error()
+    rc = lib().zmp_vehicle_load(os.fsencode(path), ctypes.byref(v), ctypes.byref(err))
+    if rc != 0:
+        msg = err.message.decode(errors="replace") or f"{path}: {strerror(rc)}"
+        raise ZmpError(rc, msg)
+    return v
+
+
+def build_model(v: Vehicle, speed: float, kind: int = MODEL_ROLL) -> Model:
+    m = Model()
+    _check(lib().zmp_model_build(ctypes.byref(v), kind, speed, ctypes.byref(m)),
+           "zmp_model_build")
+    return m
+
+
+def discretize(m: Model, dt: float) -> tuple[list[list[float]], list[list[float]]]:
+    """Exact ZOH discrete model at dt: (Ad, Bd) as nested lists, nx sized."""
+    Ad, Bd = _MAT(), _BMAT()
+    _check(lib().zmp_discretize(ctypes.byref(m), dt, Ad, Bd), "zmp_discretize")
+    n = m.nx
+    return ([[Ad[i][j] for j in range(n)] for i in range(n)],
+            [[Bd[i][k] for k in range(NU)] for i in range(n)])
+
+
+def trim(m: Model, bank: float) -> tuple[list[float], float]:
+    """Straight-line trim on a bank: full state and steering."""
+    x = (_D * NX_MAX)()
+    d = _D()
+    _check(lib().zmp_model_trim(ctypes.byref(m), bank, x, ctypes.byref(d)),
+           "zmp_model_trim")
+    return list(x[:m.nx]), d.value
+
+
+def preview_rows(m: Model, horizon: float, method: int = BP_EXACT) -> Rows:
+    r = Rows()
+    _check(lib().zmp_preview_rows(ctypes.byref(m), horizon, method, ctypes.byref(r)),
+           "zmp_preview_rows")
+    return r
+
+
+def rows_eval(r: Rows, x, u) -> float:
+    """yZMP in metres from preview rows, full state x and input [delta, bank]."""
+    xs = (_D * NX_MAX)(*x)
+    return lib().zmp_rows_eval(ctypes.byref(r), xs, (_D * NU)(*u))
+
+
+def state_derivative(m: Model, x, u) -> list[float]:
+    """xdot = A x + B u of the model: the plant's accelerations, for the IMU."""
+    n = m.nx
+    return [sum(m.A[i][j] * x[j] for j in range(n)) +
+            m.B[i][0] * u[0] + m.B[i][1] * u[1] for i in range(n)]
+
+
+def lat_accel(m: Model, x, u) -> float:
+    """a_Gy = Vdot + U r (the paper's Eq. 13), what the IMU's LatAccel reads."""
+    n = m.nx
+    vdot = sum(m.A[X_V][j] * x[j] for j in range(n)) + \
+        m.B[X_V][0] * u[0] + m.B[X_V][1] * u[1]
+    return vdot + m.u * x[X_R]
+
+
+PROFILE_KINDS = {"none": PROFILE_NONE, "1": PROFILE_EVASIVE, "2": PROFILE_EVASIVE,
+                 "evasive": PROFILE_EVASIVE, "fishhook": PROFILE_FISHHOOK,
+                 "sine-dwell": PROFILE_SINE_DWELL}
+
+
+def make_profile(kind: int, amplitude: float | None = None,
+                 frequency: float | None = None, offset: float = 0.0,
+                 start: float = 0.0) -> Profile:
+    """A driver profile with the library's defaults for its kind; amplitude
+    in rad, frequency in Hz override them."""
+    p = Profile()
+    lib().zmp_profile_default(ctypes.byref(p), kind)
+    if amplitude is not None:
+        p.amplitude = amplitude
+    if frequency is not None:
+        p.frequency = frequency
+    p.offset = offset
+    p.start = start
+    return p
+
+
+def profile_eval(p: Profile, t: float) -> float:
+    return lib().zmp_profile_eval(ctypes.byref(p), t)
+
+
+def profile_end(p: Profile) -> float:
+    return lib().zmp_profile_end(ctypes.byref(p))
+
+
+class GuardLogic:
+    """The shared intervention logic (zmp_guard_*), for tools that need the
+    library's decision outside zmp_simulate."""
+
+    def __init__(self, cfg: GuardConfig):
+        self.g = Guard()
+        _check(lib().zmp_guard_init(ctypes.byref(self.g), ctypes.byref(cfg)),
+               "zmp_guard_init")
+
+    @staticmethod
+    def default_config() -> GuardConfig:
+        c = GuardConfig()
+        lib().zmp_guard_config_default(ctypes.byref(c))
+        return c
+
+    def command(self, t: float, driver: float) -> float:
+        return lib().zmp_guard_command(ctypes.byref(self.g), t, driver)
+
+    def step(self, t: float, yzmp_preview: float, steer_now: float) -> GuardOut:
+        out = GuardOut()
+        _check(lib().zmp_guard_step(ctypes.byref(self.g), t, yzmp_preview,
+                                    steer_now, ctypes.byref(out)), "zmp_guard_step")
+        return out
+
+    def reset(self) -> None:
+        lib().zmp_guard_reset(ctypes.byref(self.g))
+
+
+def sim_config(speed: float = 26.8, bank: float = math.radians(8.0),
+               dt: float = 1e-3, profile: Profile | None = None,
+               strategy: int = STRATEGY_NONE, preview: float = 0.33,
+               duration: float = 0.0, threshold: float = 1.0,
+               correction_duration: float = 0.0,
+               kind: int = MODEL_ROLL, initial: int = INITIAL_ZERO) -> SimConfig:
+    c = SimConfig()
+    lib().zmp_sim_config_default(ctypes.byref(c))
+    c.scn.kind, c.scn.speed, c.scn.bank, c.scn.dt = kind, speed, bank, dt
+    c.scn.duration, c.scn.initial = duration, initial
+    if profile is not None:
+        c.driver = profile
+    c.strategy, c.preview, c.threshold = strategy, preview, threshold
+    c.correction_duration = correction_duration
+    return c
+
+
+def simulate(v: Vehicle, cfg: SimConfig):
+    """Run zmp_simulate; returns (samples, summary) where each sample is a
+    dict t, steer, yzmp_now, yzmp_preview, state, active, x (list)."""
+    nx = NX_LAG if cfg.scn.kind == MODEL_ROLL_LAG else NX
+    out: list[dict] = []
+
+    def sink(_ctx, sp):
+        s = sp.contents
+        out.append({"t": s.t, "steer": s.steer, "yzmp_now": s.yzmp_now,
+                    "yzmp_preview": s.yzmp_preview, "state": s.state,
+                    "active": s.active, "x": s.x[:nx]})
+        return 0
+
+    cb = SIM_SINK(sink)
+    summ = SimSummary()
+    _check(lib().zmp_simulate(ctypes.byref(v), ctypes.byref(cfg), cb, None,
+                              ctypes.byref(summ)), "zmp_simulate")
+    return out, summ
+
+
+class Plant:
+    """The vehicle stepped one period at a time: the library's model,
+    discretised exactly (ZOH) at dt, with the library's current-yZMP rows.
+    The steering and bank applied during a step are held over it."""
+
+    def __init__(self, v: Vehicle, speed: float, dt: float, bank: float = 0.0,
+                 kind: int = MODEL_ROLL, initial: int = INITIAL_ZERO):
+        self.model = build_model(v, speed, kind)
+        self.Ad, self.Bd = discretize(self.model, dt)
+        self.rows_now = preview_rows(self.model, 0.0)
+        self.dt, self.bank, self.speed = dt, bank, speed
+        self.nx = self.model.nx
+        if initial == INITIAL_TRIM:
+            self.x, self.trim_steer = trim(self.model, bank)
+        else:
+            self.x, self.trim_steer = [0.0] * self.nx, 0.0
+        self.inv_ht = 1.0 / self.model.half_track
+
+    def yzmp_now(self, steer: float) -> float:
+        """Normalised current yZMP with this steering applied."""
+        return rows_eval(self.rows_now, self.x, (steer, self.bank)) * self.inv_ht
+
+    def imu(self, steer: float) -> tuple[float, float, float]:
+        """(YawRate, RollRate, LatAccel) the IMU reads now."""
+        return (self.x[X_R], self.x[X_PHIDOT],
+                lat_accel(self.model, self.x, (steer, self.bank)))
+
+    def step(self, steer: float) -> None:
+        u = (steer, self.bank)
+        n, Ad, Bd, x = self.nx, self.Ad, self.Bd, self.x
+        self.x = [sum(Ad[i][j] * x[j] for j in range(n)) +
+                  Bd[i][0] * u[0] + Bd[i][1] * u[1] for i in range(n)]

@@ -1,0 +1,226 @@
+"""zmp-plant: the vehicle in closed loop with zmpd over a CAN bus.
+
+Each IMU period the plant (libzmp's model, discretised exactly at the
+period) sends its inputs and IMU frame; zmpd answers with ZMP_CORRECTION
+(while correcting) then ZMP_STATUS echoing the IMU counter.  A correction's
+SteerRequest is the steering for the next tick.
+
+Modes:
+  lockstep  wait for the status of every IMU frame before the next tick
+            (no frame ever crosses a tick), ticks paced on the absolute
+            schedule of the IMU period (--pace 1, zmpd's timers run on the
+            bus clock) or as fast as the round trip goes (--pace 0).
+  realtime  send on the schedule and take whatever zmpd has answered by
+            the next tick, like a vehicle would.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+
+from . import lib as z
+from .canlink import Link
+from .dbc import Codec
+from .pacing import Pacer
+from .scenario import Scenario, add_scenario_args
+
+STATES = ("OK", "WARNING", "INTERVENING", "DEGRADED")
+INTERVENING = 2
+
+EPILOG = """\
+examples:
+  zmp-plant -i vcan0 -o run.csv                 the paper's case with zmpd's correction
+  zmp-plant -i vcan0 --no-correction -o base.csv  the same, corrections ignored
+  zmp-plot run.csv -o fig6.png
+"""
+
+COLUMNS = ("t_s", "driver_rad", "steer_rad", "yzmp_plant", "yzmp_now", "yzmp_preview",
+           "state", "time_to_lift_s", "horizon_s", "corr_active", "corr_request_rad",
+           "rtt_us", "late_us", "V", "r", "phidot", "phi")
+
+
+@dataclass
+class Run:
+    rows: list = field(default_factory=list)
+    missing: int = 0            # IMU frames with no status before the timeout
+    corrections: int = 0        # ZMP_CORRECTION frames received
+    diag: list = field(default_factory=list)
+    timing: str = ""
+    baseline_peak: float = float("nan")
+    baseline_lift: float = -1.0
+
+    def col(self, name):
+        return [r[name] for r in self.rows]
+
+    def peak(self) -> float:
+        return max(abs(r["yzmp_plant"]) for r in self.rows)
+
+    def first(self, pred) -> float:
+        for r in self.rows:
+            if pred(r):
+                return r["t_s"]
+        return -1.0
+
+    def trigger_time(self) -> float:
+        return self.first(lambda r: r["state"] == INTERVENING)
+
+    def correction_span(self) -> tuple[float, float]:
+        ts = [r["t_s"] for r in self.rows if r["corr_applied"]]
+        return (ts[0], ts[-1]) if ts else (-1.0, -1.0)
+
+    def write_csv(self, path: str) -> None:
+        with open(path, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(COLUMNS)
+            for r in self.rows:
+                w.writerow([f"{r[c]:.6g}" if isinstance(r[c], float) else r[c] for c in COLUMNS])
+
+    def summary(self, label: str = "") -> str:
+        t0, t1 = self.correction_span()
+        lift = self.first(lambda r: abs(r["yzmp_plant"]) >= 1.0)
+        s = [f"{label}peak |yZMP| {self.peak():.3f} (wheel lift {'at %.2f s' % lift if lift >= 0 else 'none'})",
+             f"trigger {self.trigger_time():.2f} s" if self.trigger_time() >= 0 else "no trigger",
+             f"correction {t0:.2f}-{t1:.2f} s" if t0 >= 0 else "no correction applied",
+             f"open-loop peak without correction {self.baseline_peak:.3f}"]
+        if self.missing:
+            s.append(f"{self.missing} IMU frames unanswered")
+        return "; ".join(s)
+
+
+def baseline(scn: Scenario) -> tuple[float, float]:
+    """Peak |yZMP| and lift time of the driver-only run, libzmp open loop."""
+    cfg = z.sim_config(speed=scn.speed, bank=scn.bank, dt=scn.dt, profile=scn.profile,
+                       strategy=z.STRATEGY_NONE, duration=scn.duration)
+    _, s = z.simulate(scn.vehicle, cfg)
+    return s.peak_now, s.t_lift
+
+
+def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = True,
+        pace: float = 1.0, timeout: float = 1.0, link: Link | None = None,
+        between_ticks=None, on_tick=None) -> Run:
+    """Drive the plant through a scenario against zmpd on iface.
+
+    between_ticks(k, link) runs after tick k's status (fault injection);
+    on_tick(k, row) sees each recorded row."""
+    own = link is None
+    link = link or Link(iface, scn.codec)
+    plant = z.Plant(scn.vehicle, scn.speed, scn.dt, scn.bank)
+    noise = scn.noise()
+    out = Run()
+    out.baseline_peak, out.baseline_lift = baseline(scn)
+    pacer = Pacer() if (mode == "realtime" or pace > 0) else None
+    corr_active, corr_req = False, 0.0
+    last_status = None
+    try:
+        link.drain()
+        for k in range(scn.ticks()):
+            t = k * scn.dt
+            driver = z.profile_eval(scn.profile, t)
+            applied = correction and corr_active
+            steer = corr_req if applied else driver
+            y_plant = plant.yzmp_now(steer)
+            imu = plant.imu(steer)
+            e = next(noise)
+            imu = tuple(a + b for a, b in zip(imu, e))
+            if pacer:
+                pacer.wait(t * (pace if mode == "lockstep" else 1.0))
+            if mode == "realtime":
+                for r in link.drain():
+                    corr_active, corr_req, last_status = _take(out, r, corr_active,
+                                                               corr_req, last_status)
+            t_send = time.monotonic()
+            imu_ctr = None
+            for name, sig in scn.tick_signals(k, steer, imu):
+                c = link.send(name, sig)
+                if name == "IMU":
+                    imu_ctr = c
+            if pacer:
+                pacer.sent(t * (pace if mode == "lockstep" else 1.0))
+            status = None
+            if mode == "lockstep":
+                deadline = time.monotonic() + timeout
+                while status is None:
+                    r = link.recv(max(0.0, deadline - time.monotonic()))
+                    if r is None:
+                        out.missing += 1
+                        break
+                    corr_active, corr_req, last_status = _take(out, r, corr_active,
+                                                               corr_req, last_status)
+                    if r.name == "ZMP_STATUS" and r.sig["ImuCounterEcho"] == imu_ctr:
+                        status = r
+            else:
+                status = last_status
+            rtt = (time.monotonic() - t_send) * 1e6 if mode == "lockstep" else float("nan")
+            st = status.sig if status is not None else None
+            row = {"t_s": t, "driver_rad": driver, "steer_rad": steer, "yzmp_plant": y_plant,
+                   "yzmp_now": st["YzmpNow"] if st else float("nan"),
+                   "yzmp_preview": st["YzmpPreview"] if st else float("nan"),
+                   "state": int(st["State"]) if st else -1,
+                   "time_to_lift_s": st["TimeToLift"] if st else float("nan"),
+                   "horizon_s": st["PreviewHorizon"] if st else float("nan"),
+                   "corr_active": int(corr_active), "corr_request_rad": corr_req,
+                   "corr_applied": int(applied), "rtt_us": rtt,
+                   "late_us": pacer.errors_us[-1] if pacer else 0.0,
+                   "V": plant.x[z.X_V], "r": plant.x[z.X_R],
+                   "phidot": plant.x[z.X_PHIDOT], "phi": plant.x[z.X_PHI]}
+            out.rows.append(row)
+            if on_tick:
+                on_tick(k, row)
+            if between_ticks:
+                between_ticks(k, link)
+            plant.step(steer)
+    finally:
+        if own:
+            link.close()
+    if pacer:
+        out.timing = pacer.report()
+    return out
+
+
+def _take(out: Run, r, corr_active, corr_req, last_status):
+    if r.name == "ZMP_CORRECTION":
+        out.corrections += 1
+        corr_active = bool(r.sig["Active"])
+        corr_req = r.sig["SteerRequest"]
+    elif r.name == "ZMP_DIAG":
+        out.diag.append(r.sig)
+    elif r.name == "ZMP_STATUS":
+        last_status = r
+    return corr_active, corr_req, last_status
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="zmp-plant", description=__doc__.split("\n\n")[0],
+                                 epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("-i", "--iface", default="vcan0", help="CAN interface (default vcan0)")
+    ap.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
+    ap.add_argument("--pace", type=float, default=1.0,
+                    help="lockstep: ticks at PACE x the IMU period on the wall clock; "
+                         "0 = as fast as the round trip (default 1)")
+    ap.add_argument("--timeout", type=float, default=1.0, metavar="S",
+                    help="lockstep: wait this long for each status (default 1)")
+    ap.add_argument("--no-correction", action="store_true",
+                    help="ignore ZMP_CORRECTION: the uncorrected run over the bus")
+    ap.add_argument("-o", "--output", metavar="CSV", help="write every tick as CSV")
+    add_scenario_args(ap)
+    a = ap.parse_args(argv)
+    try:
+        scn = Scenario.from_args(a, Codec())
+        res = run(scn, a.iface, a.mode, not a.no_correction, a.pace, a.timeout)
+    except (OSError, z.ZmpError) as e:
+        print(f"zmp-plant: {e}", file=sys.stderr)
+        return 1
+    if a.output:
+        res.write_csv(a.output)
+    print(("without correction: " if a.no_correction else "with correction: ") + res.summary())
+    if res.timing:
+        print(f"zmp-plant: {res.timing}", file=sys.stderr)
+    return 0 if res.missing == 0 else 3
+
+
+if __name__ == "__main__":
+    sys.exit(main())

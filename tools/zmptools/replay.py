@@ -1,0 +1,135 @@
+"""zmp-replay: put a synthetic manoeuvre (or any recorded log) on the bus.
+
+The manoeuvre is simulated open loop by libzmp (the model zmpd uses), its
+sensor values are encoded with cantools from dbc/zmp.dbc, each message at
+its GenMsgCycleTime, and either sent in real time with python-can or
+written to a log file whose format follows the extension.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+import can
+
+from .dbc import Codec
+from .pacing import Pacer
+from .scenario import Scenario, add_scenario_args
+
+EPILOG = """\
+examples:
+  zmp-replay -i vcan0                        the paper's case, real time
+  zmp-replay -m fishhook -A 6 -o fish.log    candump -L log (zmpd --replay reads it)
+  zmp-replay -m 1 --imu-noise 1 --seed 7 -o run.blf
+  zmp-replay --log run.asc -i vcan0          play any recorded log onto the bus
+
+Log formats by extension: .log (candump -L), .asc, .blf, .csv, .trc, .txt
+(python-can's writers and readers).
+"""
+
+
+def open_bus(iface: str) -> can.BusABC:
+    return can.Bus(interface="socketcan", channel=iface, receive_own_messages=False)
+
+
+def send_paced(bus: can.BusABC, frames, channel: str) -> Pacer:
+    """Send (offset_s, id, data) frames at start + offset, absolute schedule."""
+    pacer = Pacer()
+    for off, fid, data in frames:
+        pacer.wait(off)
+        bus.send(can.Message(arbitration_id=fid, data=data, is_extended_id=False,
+                             channel=channel))
+        pacer.sent(off)
+    return pacer
+
+
+def write_candump(f, frames, channel: str) -> int:
+    """The can-utils `candump -L` format, exactly: (sec.usec) iface ID#DATA
+    (python-can's .log writer appends a direction flag candump does not)."""
+    n = 0
+    for ts, fid, data in frames:
+        us = int(round(ts * 1e6))
+        f.write(f"({us // 1000000:010d}.{us % 1000000:06d}) {channel} "
+                f"{fid:03X}#{bytes(data).hex().upper()}\n")
+        n += 1
+    return n
+
+
+def write_log(path: str, frames, channel: str) -> int:
+    if path == "-":
+        return write_candump(sys.stdout, frames, channel)
+    if path.endswith(".log"):
+        with open(path, "w") as f:
+            return write_candump(f, frames, channel)
+    n = 0
+    with can.Logger(path) as w:
+        for ts, fid, data in frames:
+            w.on_message_received(can.Message(timestamp=ts, arbitration_id=fid,
+                                              data=data, is_extended_id=False,
+                                              channel=channel))
+            n += 1
+    return n
+
+
+def log_frames(path: str):
+    """(offset from the first frame, id, data) of a recorded log's data frames."""
+    t_first = None
+    for m in can.LogReader(path):
+        if m.is_error_frame or m.is_remote_frame:
+            continue
+        if t_first is None:
+            t_first = m.timestamp
+        yield m.timestamp - t_first, m.arbitration_id, bytes(m.data)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="zmp-replay", description=__doc__.splitlines()[0],
+                                 epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("-i", "--iface", help="send in real time on this SocketCAN interface")
+    ap.add_argument("-o", "--output", metavar="FILE", help="write a log instead (format by extension; - is candump -L on stdout)")
+    ap.add_argument("--log", metavar="FILE", help="play this recorded log onto -i IFACE")
+    ap.add_argument("--channel", default=None,
+                    help="interface name written into logs (default: -i or vcan0)")
+    ap.add_argument("--t0", type=float, default=0.0, metavar="S",
+                    help="timestamp of the first frame in a written log (default 0)")
+    add_scenario_args(ap)
+    a = ap.parse_args(argv)
+    if bool(a.iface) == bool(a.output) and not a.log:
+        ap.error("give exactly one of -i IFACE and -o FILE")
+    if a.log and not a.iface:
+        ap.error("--log needs -i IFACE")
+    channel = a.channel or a.iface or "vcan0"
+
+    if a.log:
+        frames = log_frames(a.log)
+    else:
+        try:
+            scn = Scenario.from_args(a, Codec())
+        except Exception as e:  # a bad vehicle file, a missing library
+            print(f"zmp-replay: {e}", file=sys.stderr)
+            return 1
+        frames = scn.frames(a.t0 if a.output else 0.0)
+
+    if a.output:
+        try:
+            n = write_log(a.output, frames, channel)
+        except BrokenPipeError:  # zmp-replay -o - | head
+            return 0
+        print(f"zmp-replay: wrote {n} frames to {a.output}", file=sys.stderr)
+        return 0
+    try:
+        bus = open_bus(a.iface)
+    except OSError as e:
+        print(f"zmp-replay: cannot open {a.iface}: {e}", file=sys.stderr)
+        return 1
+    try:
+        pacer = send_paced(bus, frames, channel)
+    finally:
+        bus.shutdown()
+    print(f"zmp-replay: sent {len(pacer.errors_us)} frames on {a.iface}; {pacer.report()}",
+          file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,126 @@
+"""Manoeuvres and what the vehicle's sensors put on the bus for them.
+
+A scenario is the paper's set-up (speed, bank, a driver's steering profile)
+sampled at the IMU period.  Every tick the vehicle sends, in this order,
+ROAD, VEHICLE_SPEED and STEERING when their GenMsgCycleTime is due, then
+IMU: zmpd answers each IMU frame with the inputs of that tick in hand.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+from dataclasses import dataclass, field
+
+from . import lib as z
+from .dbc import Codec
+
+MANEUVERS = ("1", "2", "fishhook", "sine-dwell", "none")
+# Typical MEMS IMU noise (1 sigma per sample) that --imu-noise scales.
+IMU_SIGMA = (0.002, 0.002, 0.05)   # rad/s, rad/s, m/s^2
+INPUT_ORDER = ("ROAD", "VEHICLE_SPEED", "STEERING", "IMU")
+
+
+def add_scenario_args(ap: argparse.ArgumentParser) -> None:
+    g = ap.add_argument_group("scenario")
+    g.add_argument("--maneuver", "-m", choices=MANEUVERS, default="1",
+                   help="1/2: the paper's evasive input, Eq. 26 (the correction "
+                        "strategy is zmpd's); fishhook; sine-dwell; none (default 1)")
+    g.add_argument("--amplitude", "-A", type=float, default=None, metavar="DEG",
+                   help="road-wheel amplitude, deg (default -8.5 for 1/2)")
+    g.add_argument("--frequency", "-f", type=float, default=None, metavar="HZ",
+                   help="frequency, Hz (default 0.55 for 1/2, 0.7 sine-dwell)")
+    g.add_argument("--speed", "-U", type=float, default=26.8, metavar="M/S",
+                   help="speed, m/s (default 26.8)")
+    g.add_argument("--bank", type=float, default=8.0, metavar="DEG",
+                   help="terrain bank, deg (default 8)")
+    g.add_argument("--vehicle", default=None, metavar="FILE",
+                   help="vehicle INI file (default vehicles/gmc2500-1989.ini)")
+    g.add_argument("--duration", type=float, default=0.0, metavar="S",
+                   help="run length, s (default: the manoeuvre + 3 s)")
+    g.add_argument("--imu-noise", type=float, default=0.0, metavar="K",
+                   help="IMU noise, K times a typical MEMS unit (yaw rate %g rad/s, "
+                        "roll rate %g rad/s, lat. accel %g m/s^2, 1 sigma)" % IMU_SIGMA)
+    g.add_argument("--seed", type=int, default=1, help="noise seed (default 1)")
+
+
+def profile_from_args(a) -> z.Profile:
+    kind = z.PROFILE_KINDS[a.maneuver]
+    amp = None if a.amplitude is None else math.radians(a.amplitude)
+    return z.make_profile(kind, amp, a.frequency)
+
+
+@dataclass
+class Scenario:
+    vehicle: z.Vehicle
+    profile: z.Profile
+    speed: float
+    bank: float          # rad
+    dt: float            # IMU period, s
+    duration: float      # s
+    imu_noise: float = 0.0
+    seed: int = 1
+    codec: Codec = field(default_factory=Codec)
+
+    @classmethod
+    def from_args(cls, a, codec: Codec | None = None) -> "Scenario":
+        codec = codec or Codec()
+        v = z.load_vehicle(a.vehicle)
+        p = profile_from_args(a)
+        dur = a.duration
+        if dur <= 0:
+            dur = z.profile_end(p) + 3.0
+        return cls(v, p, a.speed, math.radians(a.bank), codec.cycle_s("IMU"),
+                   dur, a.imu_noise, a.seed, codec)
+
+    def ticks(self) -> int:
+        return int(math.floor(self.duration / self.dt + 0.5)) + 1
+
+    def schedule(self) -> dict:
+        """Every how many IMU ticks each input message is due."""
+        return {n: max(1, round(self.codec.cycle_s(n) / self.dt)) for n in INPUT_ORDER}
+
+    def noise(self):
+        import numpy as np
+        rng = np.random.default_rng(self.seed)
+        k = self.imu_noise
+        while True:
+            if k > 0:
+                e = rng.normal(size=3)
+                yield tuple(k * s * x for s, x in zip(IMU_SIGMA, e))
+            else:
+                yield (0.0, 0.0, 0.0)
+
+    def tick_signals(self, k: int, steer: float, imu: tuple) -> list[tuple[str, dict]]:
+        """The messages due at tick k with their physical values."""
+        sched, out = self.schedule(), []
+        vals = {"ROAD": {"BankAngle": self.bank},
+                "VEHICLE_SPEED": {"Speed": self.speed},
+                "STEERING": {"RoadWheelAngle": steer},
+                "IMU": {"YawRate": imu[0], "RollRate": imu[1], "LatAccel": imu[2]}}
+        for name in INPUT_ORDER:
+            if k % sched[name] == 0:
+                out.append((name, vals[name]))
+        return out
+
+    def open_loop(self):
+        """Driver-only open-loop run through zmp_simulate at the IMU period:
+        yields (tick, t, steer, imu, sample) with imu the sensor values
+        (noise added) and sample the library's sample dict."""
+        cfg = z.sim_config(speed=self.speed, bank=self.bank, dt=self.dt,
+                           profile=self.profile, strategy=z.STRATEGY_NONE,
+                           duration=self.duration)
+        samples, _ = z.simulate(self.vehicle, cfg)
+        m = z.build_model(self.vehicle, self.speed)
+        noise = self.noise()
+        for k, s in enumerate(samples):
+            x, u = s["x"], (s["steer"], self.bank)
+            e = next(noise)
+            imu = (x[z.X_R] + e[0], x[z.X_PHIDOT] + e[1], z.lat_accel(m, x, u) + e[2])
+            yield k, s["t"], s["steer"], imu, s
+
+    def frames(self, t0: float = 0.0):
+        """(timestamp, id, data) of the whole open-loop run, in send order."""
+        for k, t, steer, imu, _ in self.open_loop():
+            for name, sig in self.tick_signals(k, steer, imu):
+                fid, data = self.codec.encode(name, sig)
+                yield t0 + t, fid, data

@@ -73,7 +73,7 @@ $(ZMPD_TEST_OBJ): | $(ZMPD_GEN)/zmp_dbc.h $(ZMPD_GEN)/vehicle/zmp_dbc_vehicle.h
 
 ZMPD_SIM_OBJ := $(O)/obj/tests/daemon/sim_frames.o $(ZMPD_VEH_OBJ)
 
-$(ZMPD_TEST_DIR)/test_frames: $(O)/obj/tests/daemon/test_frames.o $(ZMPD_OBJ) \
+$(ZMPD_TEST_DIR)/test_frames: $(O)/obj/tests/daemon/test_frames.o $(ZMPD_OBJ) $(O)/obj/tests/daemon/sim_frames.o \
         $(ZMPD_GEN_OBJ) $(ZMPD_VEH_OBJ) $(LIBZMP_A)
 	@mkdir -p $(@D)
 	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(LIB_LIBS)

@@ -1,0 +1,406 @@
+/*
+ * test_frames.c - zmpd's bus contract in C against cantools' Python codec
+ * (vectors.h), the CRC and counter rule, the candump -L parser and
+ * writer, supervision and the INI settings.
+ */
+#define _GNU_SOURCE
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+#include <cmocka.h>
+
+#include "bus.h"
+#include "config.h"
+#include "e2e.h"
+#include "frames.h"
+#include "sim_frames.h"
+#include "vectors.h"
+
+#define N(a) (sizeof(a) / sizeof((a)[0]))
+
+static zmpd_frame mkframe(uint32_t id, const uint8_t data[8])
+{
+    zmpd_frame f;
+    memset(&f, 0, sizeof f);
+    f.id = id;
+    f.len = 8;
+    memcpy(f.data, data, 8);
+    return f;
+}
+
+static void test_crc_parameters(void **state)
+{
+    (void)state;
+    /* The catalogue check value of CRC-8/SAE-J1850. */
+    assert_int_equal(zmpd_crc8_bytes((const uint8_t *)"123456789", 9), 0x4b);
+    const uint8_t d[8] = { 0, 0x13, 0x37, 0, 0xff, 1, 2, 3 };
+    const uint8_t seq[9] = { 0x01, 0x01, 0x13, 0x37, 0, 0xff, 1, 2, 3 };
+    assert_int_equal(zmpd_crc8(0x101, d), zmpd_crc8_bytes(seq, 9));
+}
+
+static void test_input_vectors_decode(void **state)
+{
+    (void)state;
+    for (size_t i = 0; i < N(VEC_IN); i++) {
+        const vec_in *v = &VEC_IN[i];
+        zmpd_frame f = mkframe(v->id, v->data);
+        zmpd_decoded d;
+        zmpd_verdict r = zmpd_frame_decode(&f, &d);
+        if ((int)r != v->verdict)
+            fail_msg("vector %zu (%s): verdict %s, want %d", i, v->name,
+                     zmpd_verdict_name(r), v->verdict);
+        if (r != ZMPD_V_OK)
+            continue;
+        assert_int_equal(d.counter, v->counter);
+        assert_int_equal(zmpd_input_id(d.input), v->id);
+        for (int k = 0; k < 3; k++)
+            assert_float_equal(d.v[k], v->v[k], 1e-12);
+    }
+}
+
+/* The VEHICLE-side encoders (used by the simulated logs) give the bytes
+ * Python gives. */
+static void test_input_vectors_encode(void **state)
+{
+    (void)state;
+    for (size_t i = 0; i < N(VEC_IN); i++) {
+        const vec_in *v = &VEC_IN[i];
+        if (v->verdict != VEC_OK)
+            continue;
+        zmpd_frame f;
+        switch (v->id) {
+        case 0x101: zsim_steering(v->v[0], v->counter, &f); break;
+        case 0x102: zsim_speed(v->v[0], v->counter, &f); break;
+        case 0x100: zsim_imu(v->v[0], v->v[1], v->v[2], v->counter, &f); break;
+        case 0x103: zsim_attitude(v->v[0], v->counter, &f); break;
+        case 0x104: zsim_road(v->v[0], v->counter, &f); break;
+        default: fail();
+        }
+        assert_int_equal(f.id, v->id);
+        assert_memory_equal(f.data, v->data, 8);
+    }
+}
+
+static void test_status_vectors(void **state)
+{
+    (void)state;
+    for (size_t i = 0; i < N(VEC_STATUS); i++) {
+        const vec_status *v = &VEC_STATUS[i];
+        zmpd_status_msg m = { v->now, v->preview, v->horizon, v->ttl,
+                              (zmpd_state)v->state, v->echo };
+        zmpd_frame f;
+        zmpd_encode_status(&m, v->counter, &f);
+        assert_int_equal(f.id, 0x180);
+        assert_int_equal(f.len, 8);
+        assert_memory_equal(f.data, v->data, 8);
+    }
+}
+
+static void test_correction_vectors(void **state)
+{
+    (void)state;
+    for (size_t i = 0; i < N(VEC_CORR); i++) {
+        const vec_corr *v = &VEC_CORR[i];
+        zmpd_frame f;
+        zmpd_encode_correction(v->steer, v->active, v->strategy, v->counter, &f);
+        assert_int_equal(f.id, 0x0c0);
+        assert_memory_equal(f.data, v->data, 8);
+    }
+}
+
+static void test_diag_vectors(void **state)
+{
+    (void)state;
+    for (size_t i = 0; i < N(VEC_DIAG); i++) {
+        const vec_diag *v = &VEC_DIAG[i];
+        zmpd_diag_msg m = { v->v[0], v->v[1], v->v[2], v->v[3], v->v[4], v->v[5], v->v[6] };
+        zmpd_frame f;
+        zmpd_encode_diag(&m, v->counter, &f);
+        assert_int_equal(f.id, 0x6f0);
+        assert_memory_equal(f.data, v->data, 8);
+    }
+}
+
+/* Outside the DBC range the encoders saturate instead of wrapping. */
+static void test_output_saturation(void **state)
+{
+    (void)state;
+    zmpd_frame a, b;
+    zmpd_status_msg big = { 10.0, -1e9, 9.0, 50.0, ZMPD_STATE_WARNING, 1 };
+    zmpd_status_msg sat = { 4.0, -4.0, 2.55, 10.22, ZMPD_STATE_WARNING, 1 };
+    zmpd_encode_status(&big, 0, &a);
+    zmpd_encode_status(&sat, 0, &b);
+    assert_memory_equal(a.data, b.data, 8);
+    zmpd_status_msg nan_m = { NAN, NAN, 0.4, NAN, ZMPD_STATE_OK, 0 };
+    zmpd_status_msg zero = { 0.0, 0.0, 0.4, -1.0, ZMPD_STATE_OK, 0 };
+    zmpd_encode_status(&nan_m, 0, &a);
+    zmpd_encode_status(&zero, 0, &b);
+    assert_memory_equal(a.data, b.data, 8);
+    zmpd_diag_msg many = { 1000, 1000, 1000, 1000, 1000, 1000, 1000 };
+    zmpd_diag_msg full = { 15, 255, 255, 255, 255, 255, 255 };
+    zmpd_encode_diag(&many, 3, &a);
+    zmpd_encode_diag(&full, 3, &b);
+    assert_memory_equal(a.data, b.data, 8);
+}
+
+static void test_counter_rule(void **state)
+{
+    (void)state;
+    zmpd_seq s = { 0, 0 };
+    assert_int_equal(zmpd_seq_check(&s, 14), ZMPD_SEQ_INIT);
+    assert_int_equal(zmpd_seq_check(&s, 15), ZMPD_SEQ_OK);
+    assert_int_equal(zmpd_seq_check(&s, 0), ZMPD_SEQ_OK);      /* wraps */
+    assert_int_equal(zmpd_seq_check(&s, 0), ZMPD_SEQ_JUMP);    /* repeated */
+    assert_int_equal(zmpd_seq_check(&s, 1), ZMPD_SEQ_OK);      /* resynchronised */
+    assert_int_equal(zmpd_seq_check(&s, 5), ZMPD_SEQ_JUMP);
+    assert_int_equal(zmpd_seq_check(&s, 6), ZMPD_SEQ_OK);
+    zmpd_seq_reset(&s);
+    assert_int_equal(zmpd_seq_check(&s, 9), ZMPD_SEQ_INIT);
+}
+
+static void test_decode_rejects(void **state)
+{
+    (void)state;
+    zmpd_frame f;
+    zsim_imu(0.1, 0.2, 3.0, 4, &f);
+    zmpd_decoded d;
+    assert_int_equal(zmpd_frame_decode(&f, &d), ZMPD_V_OK);
+    zmpd_frame g = f;
+    g.len = 7;
+    assert_int_equal(zmpd_frame_decode(&g, &d), ZMPD_V_BAD_LENGTH);
+    g = f;
+    g.flags = ZMPD_FRAME_EFF;
+    assert_int_equal(zmpd_frame_decode(&g, &d), ZMPD_V_FOREIGN);
+    g = f;
+    g.flags = ZMPD_FRAME_RTR;
+    assert_int_equal(zmpd_frame_decode(&g, &d), ZMPD_V_FOREIGN);
+    g = f;
+    g.id = 0x180;   /* our own output is not an input */
+    assert_int_equal(zmpd_frame_decode(&g, &d), ZMPD_V_FOREIGN);
+    /* Every single-bit error in the payload is caught. */
+    for (int byte = 0; byte < 8; byte++)
+        for (int bit = 0; bit < 8; bit++) {
+            g = f;
+            g.data[byte] ^= (uint8_t)(1u << bit);
+            assert_int_equal(zmpd_frame_decode(&g, &d), ZMPD_V_BAD_CRC);
+        }
+    /* The id is protected too: the same payload under another input id. */
+    zsim_road(0.1, 2, &f);
+    f.id = 0x103;
+    assert_int_equal(zmpd_frame_decode(&f, &d), ZMPD_V_BAD_CRC);
+}
+
+static void test_supervision(void **state)
+{
+    (void)state;
+    zmpd_supervisor s;
+    zmpd_supervisor_init(&s, 3);
+    const int64_t ms = 1000000;
+    zmpd_decoded imu = { ZMPD_IN_IMU, 0, { 0 } };
+    zmpd_decoded steer = { ZMPD_IN_STEERING, 0, { 0 } };
+    zmpd_decoded speed = { ZMPD_IN_SPEED, 0, { 0 } };
+    assert_false(zmpd_supervisor_required_ok(&s));
+    assert_int_equal(zmpd_supervise_frame(&s, &imu, 0), ZMPD_V_OK);
+    assert_int_equal(zmpd_supervise_frame(&s, &steer, 0), ZMPD_V_OK);
+    assert_int_equal(zmpd_supervise_frame(&s, &speed, 0), ZMPD_V_OK);
+    assert_true(zmpd_supervisor_required_ok(&s));
+    /* IMU: 10 ms cycle, stale after more than 30 ms; speed 20 ms -> 60. */
+    assert_int_equal(zmpd_supervise_tick(&s, 30 * ms), 0);
+    unsigned went = zmpd_supervise_tick(&s, 31 * ms);
+    assert_int_equal(went, (1u << ZMPD_IN_IMU) | (1u << ZMPD_IN_STEERING));
+    assert_false(zmpd_supervisor_required_ok(&s));
+    assert_int_equal(zmpd_supervise_tick(&s, 61 * ms), 1u << ZMPD_IN_SPEED);
+    /* Back after a gap: any counter starts a new sequence. */
+    imu.counter = 9;
+    assert_int_equal(zmpd_supervise_frame(&s, &imu, 70 * ms), ZMPD_V_OK);
+    imu.counter = 11;
+    assert_int_equal(zmpd_supervise_frame(&s, &imu, 80 * ms), ZMPD_V_COUNTER_JUMP);
+}
+
+/* ---- candump -L ------------------------------------------------------- */
+static void test_log_parse(void **state)
+{
+    (void)state;
+    zmpd_frame f;
+    char ifn[ZMPD_IFNAME_MAX];
+    const char *l1 = "(1436509053.850870) vcan0 101#11223344556677AA\n";
+    assert_int_equal(zmpd_log_parse_line(l1, strlen(l1), &f, ifn), ZMPD_PARSE_FRAME);
+    assert_string_equal(ifn, "vcan0");
+    assert_true(f.t_ns == 1436509053850870000LL);
+    assert_int_equal(f.id, 0x101);
+    assert_int_equal(f.len, 8);
+    assert_int_equal(f.flags, 0);
+    assert_int_equal(f.data[7], 0xaa);
+
+    const char *l2 = "(0.5) can1 1234ABCD#";
+    assert_int_equal(zmpd_log_parse_line(l2, strlen(l2), &f, ifn), ZMPD_PARSE_FRAME);
+    assert_int_equal(f.flags, ZMPD_FRAME_EFF);
+    assert_int_equal(f.id, 0x1234abcd);
+    assert_int_equal(f.len, 0);
+    assert_true(f.t_ns == 500000000LL);
+
+    const char *l3 = "(1.000001) can0 20000040#0000000000000000";
+    assert_int_equal(zmpd_log_parse_line(l3, strlen(l3), &f, NULL), ZMPD_PARSE_FRAME);
+    assert_int_equal(f.flags, ZMPD_FRAME_ERR);
+    assert_int_equal(f.id, 0x40);
+
+    const char *l4 = "(1.0) can0 123#R";
+    assert_int_equal(zmpd_log_parse_line(l4, strlen(l4), &f, NULL), ZMPD_PARSE_FRAME);
+    assert_int_equal(f.flags, ZMPD_FRAME_RTR);
+
+    const char *skips[] = { "", "\n", "   \r\n", "# comment", "(1.0) can0 123##311223344" };
+    for (size_t i = 0; i < N(skips); i++)
+        assert_int_equal(zmpd_log_parse_line(skips[i], strlen(skips[i]), &f, NULL),
+                         ZMPD_PARSE_SKIP);
+    const char *bad[] = {
+        "1.0 can0 123#00", "(1.0)can0 123#00", "(1.0) can0 123#0", "(1.0) can0 800#00",
+        "(1.0) can0 12#00", "(1.0) can0 123#001122334455667788", "(1.0) can0 123#00 x",
+        "(.5) can0 123#00", "(1.) can0 123#00", "(1.0) can0 123", "(1.0) 123#00",
+        "(1.0) averyveryverylongname 123#00", "(1234567890123.0) can0 123#00",
+        "(1.0123456789) can0 123#00", "(1.0) can0 123#G0",
+    };
+    for (size_t i = 0; i < N(bad); i++)
+        if (zmpd_log_parse_line(bad[i], strlen(bad[i]), &f, NULL) != ZMPD_PARSE_ERROR)
+            fail_msg("accepted '%s'", bad[i]);
+}
+
+static void test_log_format_text(void **state)
+{
+    (void)state;
+    zmpd_frame f, g;
+    char line[ZMPD_LOG_LINE_MAX];
+    memset(&f, 0, sizeof f);
+    f.t_ns = 1700000001000123999LL;   /* truncated to microseconds */
+    f.id = 0x0c0;
+    f.len = 8;
+    for (int i = 0; i < 8; i++)
+        f.data[i] = (uint8_t)(0x10 * i + 0x0f);
+    size_t n = zmpd_log_format(&f, "vcan0", line);
+    line[n] = '\0';
+    assert_string_equal(line, "(1700000001.000123) vcan0 0C0#0F1F2F3F4F5F6F7F\n");
+    assert_int_equal(zmpd_log_parse_line(line, n, &g, NULL), ZMPD_PARSE_FRAME);
+    assert_int_equal(g.id, f.id);
+    assert_memory_equal(g.data, f.data, 8);
+    assert_true(g.t_ns == 1700000001000123000LL);
+    f.flags = ZMPD_FRAME_EFF;
+    f.id = 0x1abcdef;
+    f.len = 2;
+    n = zmpd_log_format(&f, "can0", line);
+    line[n] = '\0';
+    assert_string_equal(line, "(1700000001.000123) can0 01ABCDEF#0F1F\n");
+    assert_int_equal(zmpd_log_parse_line(line, n, &g, NULL), ZMPD_PARSE_FRAME);
+    assert_int_equal(g.flags, ZMPD_FRAME_EFF);
+    assert_int_equal(g.len, 2);
+}
+
+static void test_log_source(void **state)
+{
+    (void)state;
+    char path[] = "/tmp/zmpd-test-XXXXXX";
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    const char text[] =
+        "(1.000000) vcan0 101#0011223344556677\n"
+        "garbage line\n"
+        "\n"
+        "(2.000000) vcan0 102#00\r\n"
+        "(3.000000) vcan0 103#AABB";   /* no final newline */
+    assert_int_equal(write(fd, text, sizeof text - 1), (ssize_t)(sizeof text - 1));
+    lseek(fd, 0, SEEK_SET);
+    static zmpd_logsrc src;
+    zmpd_logsrc_init(&src, fd);
+    zmpd_frame f;
+    assert_int_equal(zmpd_logsrc_read(&src, &f), 1);
+    assert_int_equal(f.id, 0x101);
+    assert_int_equal(zmpd_logsrc_read(&src, &f), 1);
+    assert_int_equal(f.id, 0x102);
+    assert_int_equal(f.len, 1);
+    assert_int_equal(zmpd_logsrc_read(&src, &f), 1);
+    assert_int_equal(f.id, 0x103);
+    assert_int_equal(zmpd_logsrc_read(&src, &f), -1);
+    assert_int_equal(src.bad_lines, 1);
+    assert_int_equal(src.lineno, 5);
+    close(fd);
+    unlink(path);
+}
+
+/* ---- settings ------------------------------------------------------------- */
+static void test_config_example(void **state)
+{
+    (void)state;
+    zmpd_config c, d;
+    char err[600];
+    zmpd_config_default(&c);
+    zmpd_config_default(&d);
+    if (zmpd_config_load(ZMP_SRCDIR "/daemon/zmpd.ini", &c, err, sizeof err) != 0)
+        fail_msg("%s", err);
+    /* The example spells out the defaults. */
+    assert_float_equal(c.horizon, d.horizon, 0);
+    assert_int_equal(c.guard.strategy, d.guard.strategy);
+    assert_float_equal(c.guard.warn, d.guard.warn, 0);
+    assert_float_equal(c.guard.duration, d.guard.duration, 1e-3);
+    assert_float_equal(c.observer.q_roll, d.observer.q_roll, 0);
+    assert_float_equal(c.observer.r_lat_accel, d.observer.r_lat_accel, 0);
+    assert_int_equal(c.speeds.n, d.speeds.n);
+    assert_int_equal(zmpd_config_check(&c, err, sizeof err), 0);
+}
+
+static void test_config_errors(void **state)
+{
+    (void)state;
+    zmpd_config c;
+    char err[600];
+    zmpd_config_default(&c);
+    assert_int_equal(zmpd_config_set(&c, "zmpd", "strategy", "counter", err, sizeof err), 0);
+    assert_int_equal(c.guard.strategy, ZMP_STRATEGY_COUNTER);
+    assert_int_equal(zmpd_config_set(&c, "", "horizon", "0.25", err, sizeof err), 0);
+    assert_float_equal(c.horizon, 0.25, 0);
+    assert_int_equal(zmpd_config_set(&c, "zmpd", "horizon", "3", err, sizeof err), -1);
+    assert_non_null(strstr(err, "outside"));
+    assert_int_equal(zmpd_config_set(&c, "zmpd", "horizon", "0.4s", err, sizeof err), -1);
+    assert_int_equal(zmpd_config_set(&c, "zmpd", "strategy", "brake", err, sizeof err), -1);
+    assert_int_equal(zmpd_config_set(&c, "guard", "horizon", "0.4", err, sizeof err), -1);
+    assert_non_null(strstr(err, "unknown key"));
+    assert_int_equal(zmpd_config_set(&c, "zmpd", "interface", "a-name-longer-than-ifnamsiz", err, sizeof err), -1);
+
+    char path[] = "/tmp/zmpd-ini-XXXXXX";
+    int fd = mkstemp(path);
+    const char text[] = "[zmpd]\nhorizon = 0.3\n\n[guard]\nwran = 0.7\n";
+    assert_int_equal(write(fd, text, sizeof text - 1), (ssize_t)(sizeof text - 1));
+    close(fd);
+    assert_int_equal(zmpd_config_load(path, &c, err, sizeof err), -1);
+    assert_non_null(strstr(err, ":5: unknown key 'wran'"));
+    unlink(path);
+    assert_int_equal(zmpd_config_load("/nonexistent/zmpd.ini", &c, err, sizeof err), -1);
+
+    zmpd_config_default(&c);
+    c.guard.warn = 1.5;
+    assert_int_equal(zmpd_config_check(&c, err, sizeof err), -1);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_crc_parameters),
+        cmocka_unit_test(test_input_vectors_decode),
+        cmocka_unit_test(test_input_vectors_encode),
+        cmocka_unit_test(test_status_vectors),
+        cmocka_unit_test(test_correction_vectors),
+        cmocka_unit_test(test_diag_vectors),
+        cmocka_unit_test(test_output_saturation),
+        cmocka_unit_test(test_counter_rule),
+        cmocka_unit_test(test_decode_rejects),
+        cmocka_unit_test(test_supervision),
+        cmocka_unit_test(test_log_parse),
+        cmocka_unit_test(test_log_format_text),
+        cmocka_unit_test(test_log_source),
+        cmocka_unit_test(test_config_example),
+        cmocka_unit_test(test_config_errors),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

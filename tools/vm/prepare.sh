@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Provision what the vcan VM boots: Debian's kernel (apt-get download,
 # cached) and a busybox initramfs holding the CAN, 9p and virtio modules in
-# dependency order.  Usage: prepare.sh VMDIR; prints "KERNEL INITRD".
+# dependency order.  Usage: prepare.sh VMDIR.
 # Idempotent and safe to run concurrently (flock); the network is touched
-# only when no kernel is cached yet.
+# only when no kernel is cached yet.  Prints the kernel's and the
+# initramfs's paths, one a line.
 set -euo pipefail
 
 vmdir=${1:?usage: prepare.sh VMDIR}
@@ -121,4 +122,4 @@ fi
 # control directories of runs killed too hard to clean up after themselves.
 find "$vmdir" -maxdepth 1 -name 'initramfs-*.cpio' ! -path "$initrd" -mmin +10 -delete
 find "$vmdir" -maxdepth 1 -name 'run.*' -mmin +1440 -exec rm -rf {} +
-echo "$kdir/vmlinuz $initrd"
+printf '%s\n' "$kdir/vmlinuz" "$initrd"

@@ -167,7 +167,73 @@ static void pade_low(int n, const double *A, const double *b, int m,
     zmp_la_matmul(n, n, n, A, T, U);
 }
 
+/* Parlett-Reinsch balancing by powers of two (exact in floating point):
+ * D^-1 A D with rows and columns of comparable norm.  The tire-lag model
+ * mixes forces in N with rates in rad/s; unbalanced, Pade's error relative
+ * to the largest entry grows by two orders of magnitude. */
+static void balance(int n, double *A, double *d)
+{
+    for (int i = 0; i < n; i++)
+        d[i] = 1.0;
+    for (int done = 0, it = 0; !done && it < 100; it++) {
+        done = 1;
+        for (int i = 0; i < n; i++) {
+            double c = 0.0, r = 0.0;
+            for (int j = 0; j < n; j++) {
+                if (j == i)
+                    continue;
+                c += fabs(A[j * n + i]);
+                r += fabs(A[i * n + j]);
+            }
+            if (c == 0.0 || r == 0.0)
+                continue;
+            const double s = c + r;
+            double f = 1.0;
+            while (c < r / 2.0) {
+                c *= 2.0;
+                r /= 2.0;
+                f *= 2.0;
+            }
+            while (c >= r * 2.0) {
+                c /= 2.0;
+                r *= 2.0;
+                f /= 2.0;
+            }
+            if ((c + r) < 0.95 * s) {
+                done = 0;
+                d[i] *= f;
+                for (int j = 0; j < n; j++) {
+                    A[i * n + j] /= f;
+                    A[j * n + i] *= f;
+                }
+            }
+        }
+    }
+}
+
+static int expm_balanced(int n, const double *A_in, double *E);
+
 int zmp_la_expm(int n, const double *A_in, double *E)
+{
+    if (n <= 0 || n > ZMP_LA_MAX)
+        return ZMP_E_INVAL;
+    double A[ZMP_LA_MAX * ZMP_LA_MAX], d[ZMP_LA_MAX];
+    memcpy(A, A_in, sizeof(double) * (size_t)(n * n));
+    for (int i = 0; i < n * n; i++)
+        if (!isfinite(A[i]))
+            return ZMP_E_INVAL;
+    balance(n, A, d);
+    int rc = expm_balanced(n, A, E);
+    if (rc != ZMP_OK)
+        return rc;
+    /* e^{D B D^-1} = D e^B D^-1 */
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++)
+            E[i * n + j] *= d[i] / d[j];
+    return ZMP_OK;
+}
+
+static int expm_balanced(int n, const double *A_in, double *E)
 {
     if (n <= 0 || n > ZMP_LA_MAX)
         return ZMP_E_INVAL;

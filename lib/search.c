@@ -219,21 +219,35 @@ int zmp_search_cell(zmp_search_ctx *ctx, double amplitude, double frequency,
             }
         }
     } else {
-        /* Smallest passing preview, assuming that more preview never
-         * hurts: true on the paper's grid, checked against the scan by
-         * the tests. */
-        int lo = 0, hi = ctx->nprev - 1;
-        r.simulations++;
-        if (corrected_peak(ctx, &cl, hi, acc) < acc) {
-            while (lo < hi) {
+        /* Gallop up from 0 (0, 1, 2, 4, ... steps) to the first passing
+         * preview, then bisect between it and the last failing one.  Not
+         * from the top: the peak is not monotonic in preview (far too much
+         * preview triggers so early that the bank's own drift brings the
+         * peak back up), but it is monotonic below its first pass on the
+         * paper's grid, which the tests check against the scan. */
+        int lo = -1, hi = -1;
+        for (int p = 0;; p = p ? 2 * p : 1) {
+            if (p > ctx->nprev - 1)
+                p = ctx->nprev - 1;
+            r.simulations++;
+            if (corrected_peak(ctx, &cl, p, acc) < acc) {
+                hi = p;
+                break;
+            }
+            lo = p;
+            if (p == ctx->nprev - 1)
+                break;
+        }
+        if (hi >= 0) {
+            while (hi - lo > 1) {
                 const int mid = lo + (hi - lo) / 2;
                 r.simulations++;
                 if (corrected_peak(ctx, &cl, mid, acc) < acc)
                     hi = mid;
                 else
-                    lo = mid + 1;
+                    lo = mid;
             }
-            found = lo;
+            found = hi;
         }
     }
     if (found >= 0) {

@@ -255,7 +255,7 @@ typedef enum zmp_search_status {
 
 typedef enum zmp_search_method {
     ZMP_SEARCH_LINEAR = 0,          /* the paper's scan upward from 0 */
-    ZMP_SEARCH_BISECT = 1           /* bisection on the same lattice */
+    ZMP_SEARCH_BISECT = 1           /* galloping + bisection on the same lattice */
 } zmp_search_method;
 
 typedef struct zmp_search_config {

@@ -14,3 +14,23 @@ $(O)/obj/tests/unit/%.o: ALL_CFLAGS += -Itests/data -DZMP_SRCDIR=\"$(CURDIR)\"
 .PHONY: check-unit
 check-unit: $(UNIT_BINS)
 	@set -e; for t in $(UNIT_BINS); do echo "== $$t"; $$t; done
+
+# Generated embedded table: emitted by the CLI, compiled alone with the
+# strictest flags and no include path, then checked against the library.
+CODEGEN_DIR := $(O)/tests/codegen
+$(CODEGEN_DIR)/gmc_tab.c $(CODEGEN_DIR)/gmc_tab.h: $(ZMP_CLI) vehicles/gmc2500-1989.ini
+	@mkdir -p $(CODEGEN_DIR)
+	$(ZMP_CLI) table --vehicle vehicles/gmc2500-1989.ini --speeds 10:30:1 \
+	    --horizons 0:1:0.05 --emit c --prefix gmc_tab -o $(CODEGEN_DIR)/gmc_tab
+
+$(CODEGEN_DIR)/gmc_tab.o: $(CODEGEN_DIR)/gmc_tab.c $(CODEGEN_DIR)/gmc_tab.h
+	$(CC) -std=c11 -Wall -Wextra -Wpedantic -Werror -ffreestanding $(SAN_FLAGS) $(CFLAGS) -c -o $@ $<
+
+$(CODEGEN_DIR)/test_codegen: tests/codegen/test_codegen.c $(CODEGEN_DIR)/gmc_tab.o $(LIBZMP_A)
+	$(CC) $(ALL_CFLAGS) -I$(CODEGEN_DIR) -DZMP_SRCDIR=\"$(CURDIR)\" -o $@ $< \
+	    $(CODEGEN_DIR)/gmc_tab.o $(LIBZMP_A) $(CHECK_LIBS) $(LIB_LIBS) $(ALL_LDFLAGS)
+
+CHECK_TARGETS += check-codegen
+.PHONY: check-codegen
+check-codegen: $(CODEGEN_DIR)/test_codegen
+	$(CODEGEN_DIR)/test_codegen

@@ -1,0 +1,236 @@
+/*
+ * test_search.c - simulation and the minimum-preview search: the paper's
+ * Fig. 5 case, the statuses, the bisection against the paper's linear
+ * scan, and agreement between the search's shortcut and a full simulation.
+ */
+#include "testutil.h"
+#include "reference.h"
+
+#include <string.h>
+
+static zmp_search_ctx *ctx_for(const zmp_vehicle *v, zmp_maneuver man, zmp_model_kind kind,
+                               double max_preview)
+{
+    zmp_search_ctx *c = malloc(sizeof *c);
+    ck_assert_ptr_nonnull(c);
+    zmp_scenario s;
+    zmp_scenario_default(&s);
+    s.kind = kind;
+    zmp_search_config sc;
+    zmp_search_config_default(&sc);
+    sc.maneuver = man;
+    sc.preview_max = max_preview;
+    ck_assert_int_eq(zmp_search_init(c, v, &s, &sc), ZMP_OK);
+    return c;
+}
+
+typedef struct probe {
+    double t[5], y[5];
+} probe;
+
+static int at_times(void *ctx, const zmp_sim_sample *s)
+{
+    probe *p = ctx;
+    for (int i = 0; i < 5; i++)
+        if (fabs(s->t - zmp_ref_sim_t[i]) < 1e-9)
+            p->y[i] = s->yzmp_now;
+    return 0;
+}
+
+START_TEST(uncorrected_run_matches_reference)
+{
+    const zmp_vehicle v = gmc();
+    zmp_sim_config c;
+    zmp_sim_config_default(&c);
+    c.strategy = ZMP_STRATEGY_NONE;
+    c.scn.duration = 6.0;
+    probe p;
+    memset(&p, 0, sizeof p);
+    zmp_sim_summary s;
+    ck_assert_int_eq(zmp_simulate(&v, &c, at_times, &p, &s), ZMP_OK);
+    for (int i = 0; i < 5; i++)
+        ck_assert_double_eq_tol(p.y[i], zmp_ref_sim_ynorm[i], ZMP_REF_TOL_SIM);
+    ck_assert_double_eq_tol(s.peak_now, zmp_ref_sim_peak, ZMP_REF_TOL_SIM);
+    ck_assert_double_eq_tol(s.t_peak, zmp_ref_sim_peak_t, 1e-9);
+    ck_assert_double_eq_tol(s.t_lift, zmp_ref_sim_first_lift_t, 1e-9);
+    ck_assert_double_lt(s.t_trigger, 0.0);
+}
+END_TEST
+
+/* The paper's Fig. 5: (-8.5 deg, 0.55 Hz), correction #1 -> 0.33 s. */
+START_TEST(paper_fig5_case)
+{
+    const zmp_vehicle v = gmc();
+    zmp_search_ctx *c = ctx_for(&v, ZMP_MANEUVER_RETURN, ZMP_MODEL_ROLL, 1.5);
+    zmp_search_result r;
+    ck_assert_int_eq(zmp_search_cell(c, -8.5 * DEG, 0.55, &r), ZMP_OK);
+    ck_assert_int_eq(r.status, ZMP_SEARCH_FOUND);
+    ck_assert_double_eq_tol(r.min_preview, 0.33, 0.02 + 1e-9);
+    ck_assert_double_lt(r.peak_at_min_preview, 0.98);
+    ck_assert_double_gt(r.peak_uncorrected, 2.0);   /* Fig. 6(b): well above 1 */
+    /* one step less does not prevent lift (Fig. 5 falls through 0.98 there) */
+    double peaks[40];
+    ck_assert_int_eq(zmp_search_peaks(c, -8.5 * DEG, 0.55, peaks, 40), ZMP_OK);
+    const int k = (int)lround(r.min_preview / 0.01);
+    ck_assert_double_ge(peaks[k - 1], 0.98);
+    ck_assert_double_eq_tol(peaks[k], r.peak_at_min_preview, 1e-12);
+    /* zero preview corrects only once lift has begun: too late */
+    ck_assert_double_gt(peaks[0], 1.0);
+    ck_assert_double_lt(peaks[0], r.peak_uncorrected);
+    free(c);
+}
+END_TEST
+
+START_TEST(search_agrees_with_full_simulation)
+{
+    /* The search replays the guard on the stored driver-only run; a full
+     * simulation at the found preview must give the same peak. */
+    const zmp_vehicle v = gmc();
+    static const double cells[3][2] = { { -8.5, 0.55 }, { -23, 0.16 }, { -12, 0.9 } };
+    for (int man = 1; man <= 2; man++) {
+        zmp_search_ctx *c = ctx_for(&v, (zmp_maneuver)man, ZMP_MODEL_ROLL, 1.5);
+        for (int i = 0; i < 3; i++) {
+            zmp_search_result r;
+            zmp_search_cell(c, cells[i][0] * DEG, cells[i][1], &r);
+            ck_assert_int_eq(r.status, ZMP_SEARCH_FOUND);
+            zmp_sim_config sc;
+            zmp_sim_config_default(&sc);
+            sc.strategy = man == 1 ? ZMP_STRATEGY_RETURN : ZMP_STRATEGY_COUNTER;
+            sc.driver.amplitude = cells[i][0] * DEG;
+            sc.driver.frequency = cells[i][1];
+            sc.preview = r.min_preview;
+            zmp_sim_summary s;
+            zmp_simulate(&v, &sc, NULL, NULL, &s);
+            ck_assert_double_eq_tol(s.peak_now, r.peak_at_min_preview, 1e-9);
+            ck_assert_double_lt(s.t_lift, 0.0);
+        }
+        free(c);
+    }
+}
+END_TEST
+
+START_TEST(statuses)
+{
+    const zmp_vehicle v = gmc();
+    zmp_search_ctx *c = ctx_for(&v, ZMP_MANEUVER_RETURN, ZMP_MODEL_ROLL, 1.5);
+    zmp_search_result r;
+    zmp_search_cell(c, -2.0 * DEG, 0.5, &r);       /* mild: never reaches 1 */
+    ck_assert_int_eq(r.status, ZMP_SEARCH_NO_ROLLOVER);
+    ck_assert_double_lt(r.peak_uncorrected, 1.0);
+    ck_assert_double_eq(r.min_preview, -1.0);
+    free(c);
+    c = ctx_for(&v, ZMP_MANEUVER_RETURN, ZMP_MODEL_ROLL, 0.2);
+    zmp_search_cell(c, -23.0 * DEG, 0.16, &r);     /* needs ~0.64 s, allowed 0.2 */
+    ck_assert_int_eq(r.status, ZMP_SEARCH_NOT_PREVENTABLE);
+    ck_assert_double_eq(r.peak_at_min_preview, -1.0);
+    ck_assert_int_eq(r.simulations, 21);
+    free(c);
+}
+END_TEST
+
+START_TEST(bisection_equals_linear_scan)
+{
+    const zmp_vehicle v = gmc();
+    for (int man = 1; man <= 2; man++) {
+        zmp_search_ctx *lin = ctx_for(&v, (zmp_maneuver)man, ZMP_MODEL_ROLL, 1.5);
+        zmp_search_ctx *bis = malloc(sizeof *bis);
+        memcpy(bis, lin, sizeof *bis);
+        bis->cfg.method = ZMP_SEARCH_BISECT;
+        int cells = 0;
+        for (double a = -24; a <= -2; a += 2) {
+            for (double f = 0.15; f <= 1.2; f += 0.075) {
+                zmp_search_result rl, rb;
+                zmp_search_cell(lin, a * DEG, f, &rl);
+                zmp_search_cell(bis, a * DEG, f, &rb);
+                ck_assert_int_eq(rl.status, rb.status);
+                ck_assert_double_eq_tol(rl.min_preview, rb.min_preview, 1e-12);
+                cells++;
+            }
+        }
+        ck_assert_int_eq(cells, 12 * 15);
+        free(lin);
+        free(bis);
+    }
+}
+END_TEST
+
+START_TEST(paper_trends)
+{
+    /* The largest preview of the paper's range is 0.66 s at (-23, 0.16)
+     * (+/- 0.03); preview falls with frequency, rises with amplitude. */
+    const zmp_vehicle v = gmc();
+    zmp_search_ctx *c = ctx_for(&v, ZMP_MANEUVER_RETURN, ZMP_MODEL_ROLL, 1.5);
+    zmp_search_result r, lo_f, hi_f, small;
+    zmp_search_cell(c, -23 * DEG, 0.16, &r);
+    ck_assert_double_eq_tol(r.min_preview, 0.66, 0.03 + 1e-9);
+    zmp_search_cell(c, -15 * DEG, 0.2, &lo_f);
+    zmp_search_cell(c, -15 * DEG, 1.0, &hi_f);
+    ck_assert_double_gt(lo_f.min_preview, hi_f.min_preview);
+    zmp_search_cell(c, -6 * DEG, 0.2, &small);
+    ck_assert_double_lt(small.min_preview, lo_f.min_preview);
+    free(c);
+    /* tire lag adds a little preview at highway speed (paper: 0.01-0.02 s) */
+    zmp_search_ctx *cl = ctx_for(&v, ZMP_MANEUVER_RETURN, ZMP_MODEL_ROLL_LAG, 1.5);
+    zmp_search_result rl;
+    zmp_search_cell(cl, -23 * DEG, 0.16, &rl);
+    ck_assert_double_ge(rl.min_preview, r.min_preview);
+    ck_assert_double_le(rl.min_preview, r.min_preview + 0.03 + 1e-9);
+    free(cl);
+}
+END_TEST
+
+START_TEST(trim_initial_state)
+{
+    /* Straight-line trim: the corrections return to the trim steering, and
+     * the run starts from yZMP ~0.16 instead of from the zero state. */
+    const zmp_vehicle v = gmc();
+    zmp_sim_config c;
+    zmp_sim_config_default(&c);
+    c.scn.initial = ZMP_INITIAL_TRIM;
+    c.strategy = ZMP_STRATEGY_NONE;
+    c.driver.kind = ZMP_PROFILE_NONE;
+    zmp_sim_summary s;
+    ck_assert_int_eq(zmp_simulate(&v, &c, NULL, NULL, &s), ZMP_OK);
+    ck_assert_double_eq_tol(s.peak_pos, 0.16, 0.01);
+    ck_assert_double_eq_tol(s.peak_pos - s.peak_neg, 0.0, 1e-9);  /* stays in trim */
+}
+END_TEST
+
+START_TEST(bad_search_arguments)
+{
+    const zmp_vehicle v = gmc();
+    zmp_search_ctx *c = malloc(sizeof *c);
+    zmp_scenario s;
+    zmp_scenario_default(&s);
+    zmp_search_config sc;
+    zmp_search_config_default(&sc);
+    sc.preview_max = 10.0;   /* more previews than ZMP_SIM_MAX_PREVIEWS */
+    ck_assert_int_eq(zmp_search_init(c, &v, &s, &sc), ZMP_E_TOO_LONG);
+    sc.preview_max = 1.5;
+    sc.maneuver = ZMP_MANEUVER_NONE;
+    ck_assert_int_eq(zmp_search_init(c, &v, &s, &sc), ZMP_E_INVAL);
+    sc.maneuver = ZMP_MANEUVER_RETURN;
+    zmp_search_init(c, &v, &s, &sc);
+    zmp_search_result r;
+    ck_assert_int_eq(zmp_search_cell(c, -8.5 * DEG, 0.0, &r), ZMP_E_INVAL);
+    ck_assert_int_eq(zmp_search_cell(c, -8.5 * DEG, 0.01, &r), ZMP_E_TOO_LONG);
+    free(c);
+}
+END_TEST
+
+int main(void)
+{
+    Suite *s = suite_create("search");
+    TCase *c = tcase_create("core");
+    tcase_set_timeout(c, 120);
+    tcase_add_test(c, uncorrected_run_matches_reference);
+    tcase_add_test(c, paper_fig5_case);
+    tcase_add_test(c, search_agrees_with_full_simulation);
+    tcase_add_test(c, statuses);
+    tcase_add_test(c, bisection_equals_linear_scan);
+    tcase_add_test(c, paper_trends);
+    tcase_add_test(c, trim_initial_state);
+    tcase_add_test(c, bad_search_arguments);
+    suite_add_tcase(s, c);
+    return run_suite(s);
+}

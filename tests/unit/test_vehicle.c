@@ -1,0 +1,265 @@
+/*
+ * test_vehicle.c - vehicle files: the shipped ones load, and every way a
+ * file can be wrong gives its own code and a message with file, key, line.
+ */
+#include "testutil.h"
+#include "reference.h"
+
+#include <stdio.h>
+#include <string.h>
+
+static const char *good =
+    "[vehicle]\n"
+    "name = test truck\n"
+    "m = 3255\nm_s = 2956\na = 1.459\nb = 1.895\nh = 1.234\nh_sr = 0.781\n"
+    "T_r = 1.615\nI_xx = 1830\nI_yy = 6488\nI_zz = 7913\nI_xz = 500\n"
+    "C_zf = -120000\nC_zr = -120000\nK_phi = 145330\nD_phi = 4500\ng = 9.81\n"
+    "sigma_f = 0.7\nsigma_r = 0.23\n";
+
+/* The good file with one line replaced (or, with a NULL replacement,
+ * removed) by key; returns the line number it had (1-based). */
+static int edit(const char *key, const char *replacement, char *out, size_t size)
+{
+    out[0] = '\0';
+    int line = 0, hit = 0;
+    const char *p = good;
+    while (*p) {
+        const char *e = strchr(p, '\n');
+        const size_t len = (size_t)(e - p) + 1;
+        line++;
+        char k[32];
+        if (sscanf(p, "%31s", k) == 1 && strcmp(k, key) == 0 && !hit) {
+            hit = line;
+            if (replacement) {
+                strncat(out, replacement, size - strlen(out) - 1);
+                strncat(out, "\n", size - strlen(out) - 1);
+            }
+        } else {
+            strncat(out, p, len < size - strlen(out) - 1 ? len : size - strlen(out) - 1);
+        }
+        p = e + 1;
+    }
+    return hit;
+}
+
+static int parse(const char *text, zmp_error *e)
+{
+    zmp_vehicle v;
+    memset(e, 0, sizeof *e);
+    return zmp_vehicle_parse(text, strlen(text), "test.ini", &v, e);
+}
+
+START_TEST(good_file_parses)
+{
+    zmp_error e;
+    zmp_vehicle v;
+    ck_assert_int_eq(zmp_vehicle_parse(good, strlen(good), "test.ini", &v, &e), ZMP_OK);
+    ck_assert_str_eq(v.name, "test truck");
+    ck_assert_double_eq(v.c_f, -120000.0);
+    ck_assert_double_eq(v.sigma_r, 0.23);
+    ck_assert_double_eq(v.i_yz, 0.0);   /* optional, symmetric vehicle */
+}
+END_TEST
+
+START_TEST(shipped_files_load_with_paper_values)
+{
+    const zmp_vehicle v = gmc();
+    ck_assert_double_eq(v.m, zmp_ref_gmc_m);
+    ck_assert_double_eq(v.a, zmp_ref_gmc_a);   /* the swapped a/b of issue 2 */
+    ck_assert_double_eq(v.b, zmp_ref_gmc_b);
+    ck_assert_double_eq(v.k_phi, zmp_ref_gmc_k_phi);
+    double kus, vc;
+    zmp_vehicle_understeer(&v, &kus, &vc);
+    ck_assert_double_gt(kus, 0.0);             /* understeers as shipped */
+    ck_assert_double_eq(vc, 0.0);
+    /* with the paper's printed a/b it would oversteer, critical ~31 m/s */
+    zmp_vehicle p = v;
+    p.a = 1.895;
+    p.b = 1.459;
+    zmp_vehicle_understeer(&p, &kus, &vc);
+    ck_assert_double_lt(kus, 0.0);
+    ck_assert_double_eq_tol(vc, 31.0, 1.0);
+}
+END_TEST
+
+START_TEST(ssf_of_table3_variants)
+{
+    /* Table 3: 0.654, 0.808, 1.155 */
+    static const char *files[3] = { "gmc2500-1989.ini", "gmc2500-1989-v2.ini",
+                                    "gmc2500-1989-v3.ini" };
+    static const double paper[3] = { 0.654, 0.808, 1.155 };
+    for (int i = 0; i < 3; i++) {
+        const zmp_vehicle v = gmc_variant(files[i]);
+        ck_assert_double_eq_tol(zmp_vehicle_ssf(&v), zmp_ref_ssf[i], 1e-12);
+        ck_assert_double_eq_tol(zmp_vehicle_ssf(&v), paper[i], 2e-3);
+        ck_assert_double_eq(v.h_sr, zmp_ref_variant_h_sr[i]);
+        /* roll-centre height kept at 0.453 m */
+        ck_assert_double_eq_tol(v.h - v.h_sr, 0.453, 1e-12);
+    }
+}
+END_TEST
+
+START_TEST(missing_key)
+{
+    char buf[2048];
+    edit("K_phi", NULL, buf, sizeof buf);
+    zmp_error e;
+    ck_assert_int_eq(parse(buf, &e), ZMP_E_MISSING_KEY);
+    ck_assert_str_eq(e.key, "K_phi");
+    ck_assert_str_eq(e.file, "test.ini");
+    ck_assert_ptr_nonnull(strstr(e.message, "test.ini: K_phi: missing required key"));
+}
+END_TEST
+
+START_TEST(unknown_key_and_section)
+{
+    char buf[2048];
+    const int line = edit("D_phi", "D_phy = 4500", buf, sizeof buf);
+    zmp_error e;
+    ck_assert_int_eq(parse(buf, &e), ZMP_E_UNKNOWN_KEY);
+    ck_assert_str_eq(e.key, "D_phy");
+    ck_assert_int_eq(e.line, line);
+    char want[64];
+    snprintf(want, sizeof want, "test.ini:%d: D_phy: unknown key", line);
+    ck_assert_str_eq(e.message, want);
+
+    char buf2[2200];
+    snprintf(buf2, sizeof buf2, "%s[tyres]\nmu = 1\n", good);
+    ck_assert_int_eq(parse(buf2, &e), ZMP_E_UNKNOWN_KEY);
+    ck_assert_ptr_nonnull(strstr(e.message, "unknown section [tyres]"));
+}
+END_TEST
+
+START_TEST(duplicate_key)
+{
+    char buf[2200];
+    snprintf(buf, sizeof buf, "%sm = 3000\n", good);
+    zmp_error e;
+    ck_assert_int_eq(parse(buf, &e), ZMP_E_DUPLICATE_KEY);
+    ck_assert_str_eq(e.key, "m");
+    ck_assert_int_eq(e.line, 21);
+    ck_assert_ptr_nonnull(strstr(e.message, "first on line 3"));
+}
+END_TEST
+
+START_TEST(not_a_number)
+{
+    char buf[2048];
+    const char *bad[] = { "h = tall", "h = 1.2m", "h = ", "h = nan", "h = inf", "h = 1e999" };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        const int line = edit("h", bad[i], buf, sizeof buf);
+        zmp_error e;
+        ck_assert_int_eq(parse(buf, &e), ZMP_E_NOT_NUMBER);
+        ck_assert_str_eq(e.key, "h");
+        ck_assert_int_eq(e.line, line);
+    }
+}
+END_TEST
+
+START_TEST(out_of_range)
+{
+    char buf[2048];
+    const char *cases[][2] = { { "T_r", "T_r = 0" }, { "T_r", "T_r = -1.6" }, { "m", "m = 0" },
+                               { "I_xx", "I_xx = -5" }, { "g", "g = 0" },
+                               { "sigma_f", "sigma_f = 0" }, { "D_phi", "D_phi = -1" },
+                               { "C_zf", "C_zf = 0" } };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        const int line = edit(cases[i][0], cases[i][1], buf, sizeof buf);
+        zmp_error e;
+        ck_assert_int_eq(parse(buf, &e), ZMP_E_RANGE);
+        ck_assert_str_eq(e.key, cases[i][0]);
+        ck_assert_int_eq(e.line, line);
+    }
+}
+END_TEST
+
+START_TEST(inconsistent)
+{
+    char buf[2048];
+    const char *cases[][2] = { { "m_s", "m_s = 3300" }, { "h_sr", "h_sr = 1.3" },
+                               { "I_xz", "I_xz = 4000" }, { "K_phi", "K_phi = 20000" } };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        const int line = edit(cases[i][0], cases[i][1], buf, sizeof buf);
+        zmp_error e;
+        ck_assert_int_eq(parse(buf, &e), ZMP_E_INCONSISTENT);
+        ck_assert_str_eq(e.key, cases[i][0]);
+        ck_assert_int_eq(e.line, line);
+    }
+    char buf2[2200];
+    snprintf(buf2, sizeof buf2, "%sL = 3.0\n", good);
+    zmp_error e;
+    ck_assert_int_eq(parse(buf2, &e), ZMP_E_INCONSISTENT);
+    ck_assert_str_eq(e.key, "L");
+    snprintf(buf2, sizeof buf2, "%sL = 3.354\n", good);
+    ck_assert_int_eq(parse(buf2, &e), ZMP_OK);
+}
+END_TEST
+
+START_TEST(wrong_sign)
+{
+    char buf[2048];
+    const int line = edit("C_zr", "C_zr = 120000", buf, sizeof buf);
+    zmp_error e;
+    ck_assert_int_eq(parse(buf, &e), ZMP_E_SIGN);
+    ck_assert_str_eq(e.key, "C_zr");
+    ck_assert_int_eq(e.line, line);
+    ck_assert_ptr_nonnull(strstr(e.message, "negative"));
+}
+END_TEST
+
+START_TEST(syntax_error_and_io)
+{
+    char buf[2200];
+    snprintf(buf, sizeof buf, "%sthis line has no equals sign\n", good);
+    zmp_error e;
+    ck_assert_int_eq(parse(buf, &e), ZMP_E_SYNTAX);
+    ck_assert_int_eq(e.line, 21);
+    zmp_vehicle v;
+    ck_assert_int_eq(zmp_vehicle_load("/nonexistent/truck.ini", &v, &e), ZMP_E_IO);
+    ck_assert_ptr_nonnull(strstr(e.message, "/nonexistent/truck.ini: cannot open"));
+}
+END_TEST
+
+START_TEST(distinct_codes)
+{
+    const int codes[] = { ZMP_E_MISSING_KEY, ZMP_E_UNKNOWN_KEY, ZMP_E_NOT_NUMBER, ZMP_E_RANGE,
+                          ZMP_E_INCONSISTENT, ZMP_E_SIGN, ZMP_E_SYNTAX, ZMP_E_DUPLICATE_KEY };
+    for (size_t i = 0; i < sizeof codes / sizeof codes[0]; i++)
+        for (size_t j = i + 1; j < sizeof codes / sizeof codes[0]; j++)
+            ck_assert_int_ne(codes[i], codes[j]);
+}
+END_TEST
+
+START_TEST(validate_without_file)
+{
+    zmp_vehicle v = gmc();
+    zmp_error e;
+    ck_assert_int_eq(zmp_vehicle_validate(&v, &e), ZMP_OK);
+    v.m_s = v.m + 1;
+    ck_assert_int_eq(zmp_vehicle_validate(&v, &e), ZMP_E_INCONSISTENT);
+    ck_assert_int_eq(e.line, 0);
+}
+END_TEST
+
+int main(void)
+{
+    Suite *s = suite_create("vehicle");
+    TCase *c = tcase_create("core");
+    tcase_add_test(c, good_file_parses);
+    tcase_add_test(c, shipped_files_load_with_paper_values);
+    tcase_add_test(c, ssf_of_table3_variants);
+    suite_add_tcase(s, c);
+    TCase *err = tcase_create("errors");
+    tcase_add_test(err, missing_key);
+    tcase_add_test(err, unknown_key_and_section);
+    tcase_add_test(err, duplicate_key);
+    tcase_add_test(err, not_a_number);
+    tcase_add_test(err, out_of_range);
+    tcase_add_test(err, inconsistent);
+    tcase_add_test(err, wrong_sign);
+    tcase_add_test(err, syntax_error_and_io);
+    tcase_add_test(err, distinct_codes);
+    tcase_add_test(err, validate_without_file);
+    suite_add_tcase(s, err);
+    return run_suite(s);
+}

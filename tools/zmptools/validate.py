@@ -1,0 +1,537 @@
+"""zmp-validate: libzmp's linear roll model against CommonRoad's multibody model.
+
+The paper checked its linear model against CarSim (its Figs. 6, 8(b), 14(b));
+this is the open equivalent.  The same steering goes through
+
+  linear      libzmp's zmp_simulate / zmp_search_cell (ctypes, zmptools.lib);
+  multibody   vehicle_dynamics_mb of commonroad-vehicle-models (zmptools.mb),
+              with the library's guard (zmp_guard_step/command) in the loop and
+              the library's preview rows evaluated on the multibody state mapped
+              to [V r phidot phi].
+
+Wheel lift: linear |normalised yZMP| >= 1; multibody any vertical tire force
+below 2.5 % of its static load (the paper's CarSim criterion, 2-3 %).
+
+    python -m zmptools.validate table                 lift times, peaks, min preview
+    python -m zmptools.validate contour --out DIR     Fig. 8(a)/(b)-style contours
+    python -m zmptools.validate trace --amplitude 3 --frequency 0.6 --out f.png
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import ctypes
+import json
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass, field, asdict
+from pathlib import Path
+
+import numpy as np
+
+from . import lib as z
+from . import mb
+
+_D, _I = ctypes.c_double, ctypes.c_int
+SIM_MAX = 65536          # ZMP_SIM_MAX_SAMPLES of lib/zmp_analysis.h
+SIM_MAX_PREVIEWS = 256   # ZMP_SIM_MAX_PREVIEWS
+
+SPEED = 26.8             # m/s, the paper's 60 mph
+BANK = 0.0               # the multibody model has no bank; see docs/validation.md
+DT = 2e-3                # s, both models (RK4 step of the multibody model)
+ACCEPT = 0.98            # linear: corrected peak below this counts as prevented
+PREVIEW_STEP = 0.01
+PREVIEW_MAX = 1.5
+SETTLE_AFTER = 1.5       # s simulated after a correction ends before "no lift"
+
+KINDS = {"evasive": z.PROFILE_EVASIVE, "fishhook": z.PROFILE_FISHHOOK,
+         "sine-dwell": z.PROFILE_SINE_DWELL}
+
+
+def default_vehicle() -> str:
+    root = z.repo_root()
+    if root is not None and (root / "vehicles" / "vw-vanagon.ini").exists():
+        return str(root / "vehicles" / "vw-vanagon.ini")
+    raise FileNotFoundError("vehicles/vw-vanagon.ini not found; pass --vehicle")
+
+
+# ---- the library's minimum-preview search (zmp_search_*) ----------------------
+class _SearchConfig(ctypes.Structure):
+    _fields_ = [("maneuver", _I), ("accept", _D), ("threshold", _D),
+                ("preview_step", _D), ("preview_max", _D), ("method", _I)]
+
+
+class _SearchResult(ctypes.Structure):
+    _fields_ = [("status", _I), ("min_preview", _D), ("peak_uncorrected", _D),
+                ("peak_at_min_preview", _D), ("simulations", _I)]
+
+
+class _SearchCtx(ctypes.Structure):
+    _fields_ = [("vehicle", z.Vehicle), ("scn", z.Scenario), ("cfg", _SearchConfig),
+                ("nr", _I), ("nprev", _I), ("half_track", _D), ("h_bank", _D),
+                ("ad", (_D * z.NR_MAX) * z.NR_MAX), ("bd", (_D * z.NU) * z.NR_MAX),
+                ("rows", (_D * z.ROW_LEN) * SIM_MAX_PREVIEWS),
+                ("x0", _D * z.NR_MAX), ("trim_delta", _D), ("n", _I),
+                ("xs", (_D * z.NR_MAX) * SIM_MAX), ("steer", _D * SIM_MAX),
+                ("ynow", _D * SIM_MAX), ("prefix_peak", _D * SIM_MAX)]
+
+
+SEARCH_STATUS = {0: "found", 1: "no-rollover", 2: "not-preventable"}
+
+
+class LinearSearch:
+    """zmp_search_init once, zmp_search_cell per (amplitude, frequency)."""
+
+    def __init__(self, v: z.Vehicle, speed=SPEED, bank=BANK, dt=DT):
+        L = z.lib()
+        P = ctypes.POINTER
+        L.zmp_search_config_default.argtypes = [P(_SearchConfig)]
+        L.zmp_search_config_default.restype = None
+        L.zmp_search_init.argtypes = [P(_SearchCtx), P(z.Vehicle), P(z.Scenario),
+                                      P(_SearchConfig)]
+        L.zmp_search_init.restype = _I
+        L.zmp_search_cell.argtypes = [P(_SearchCtx), _D, _D, P(_SearchResult)]
+        L.zmp_search_cell.restype = _I
+        self.L = L
+        scn = z.Scenario()
+        L.zmp_scenario_default(ctypes.byref(scn))
+        scn.kind, scn.speed, scn.bank, scn.dt = z.MODEL_ROLL, speed, bank, dt
+        scn.duration, scn.initial = 0.0, z.INITIAL_ZERO
+        cfg = _SearchConfig()
+        L.zmp_search_config_default(ctypes.byref(cfg))
+        cfg.maneuver, cfg.accept = 1, ACCEPT          # ZMP_MANEUVER_RETURN
+        cfg.preview_step, cfg.preview_max = PREVIEW_STEP, PREVIEW_MAX
+        cfg.method = 1                                # bisection, same lattice
+        self.ctx = _SearchCtx()
+        z._check(L.zmp_search_init(ctypes.byref(self.ctx), ctypes.byref(v),
+                                   ctypes.byref(scn), ctypes.byref(cfg)), "zmp_search_init")
+
+    def cell(self, amplitude: float, frequency: float) -> dict:
+        r = _SearchResult()
+        z._check(self.L.zmp_search_cell(ctypes.byref(self.ctx), amplitude, frequency,
+                                        ctypes.byref(r)), "zmp_search_cell")
+        return {"status": SEARCH_STATUS[r.status], "min_preview": r.min_preview,
+                "peak_uncorrected": r.peak_uncorrected}
+
+
+# ---- one manoeuvre through both models ---------------------------------------
+@dataclass
+class Maneuver:
+    kind: str = "evasive"
+    amplitude_deg: float = 3.0
+    frequency: float = 0.6
+
+    def profile(self, rate_limit: float) -> z.Profile:
+        p = z.make_profile(KINDS[self.kind], math.radians(self.amplitude_deg), self.frequency)
+        if self.kind == "fishhook":
+            # NHTSA's 720 deg/s at the handwheel (0.74 rad/s at the road wheels
+            # over 17:1) is above what the parameter set allows: ramp at the
+            # set's limit in BOTH models so that they see the same steering.
+            p.rate = rate_limit
+        return p
+
+    @property
+    def label(self) -> str:
+        if self.kind == "evasive":
+            return f"evasive {self.amplitude_deg:g} deg {self.frequency:g} Hz"
+        return f"{self.kind} {self.amplitude_deg:g} deg"
+
+
+def linear_run(v, prof, strategy=z.STRATEGY_NONE, preview=0.0, speed=SPEED,
+               bank=BANK, dt=DT, duration=0.0):
+    cfg = z.sim_config(speed=speed, bank=bank, dt=dt, profile=prof, strategy=strategy,
+                       preview=preview, duration=duration)
+    samples, summ = z.simulate(v, cfg)
+    return {"t": np.array([s["t"] for s in samples]),
+            "steer": np.array([s["steer"] for s in samples]),
+            "yzmp": np.array([s["yzmp_now"] for s in samples]),
+            "yzmp_preview": np.array([s["yzmp_preview"] for s in samples]),
+            "t_lift": summ.t_lift, "peak": summ.peak_now, "t_trigger": summ.t_trigger}
+
+
+@dataclass
+class MbResult:
+    t: list = field(default_factory=list)
+    steer: list = field(default_factory=list)
+    yzmp: list = field(default_factory=list)          # from the tire forces
+    yzmp_lin: list = field(default_factory=list)      # rows(T=0) on the mapped state
+    yzmp_preview: list = field(default_factory=list)  # rows(T) on the mapped state
+    min_load: list = field(default_factory=list)      # min F_z / F_z,static
+    t_lift: float = -1.0
+    t_trigger: float = -1.0
+    peak: float = 0.0
+    min_load_fraction: float = 1.0
+    steer_stats: dict = field(default_factory=dict)
+
+
+class MbRunner:
+    """The multibody model under the library's guard and preview rows."""
+
+    def __init__(self, v: z.Vehicle, params=None, speed=SPEED, bank=BANK, dt=DT,
+                 rate_limit=True):
+        self.v, self.speed, self.bank, self.dt = v, speed, bank, dt
+        self.params = params if params is not None else mb.bridge.load_params(3)
+        self.rate_limit = rate_limit
+        self.model = z.build_model(v, speed, z.MODEL_ROLL)
+        self.rows_now = z.preview_rows(self.model, 0.0)
+        self._rows = {}
+        self.inv_ht = 1.0 / self.model.half_track
+
+    def rows(self, T):
+        key = round(T, 6)
+        if key not in self._rows:
+            self._rows[key] = z.preview_rows(self.model, T)
+        return self._rows[key]
+
+    def vehicle(self):
+        return mb.MultibodyVehicle(self.params, speed=self.speed, dt=self.dt,
+                                   bank=self.bank, rate_limit=self.rate_limit)
+
+    def guard(self, prof, strategy):
+        gc = z.GuardLogic.default_config()
+        gc.strategy = strategy
+        gc.threshold = gc.warn = 1.0
+        gc.duration = 0.5 / prof.frequency if prof.frequency > 0 else 0.5
+        gc.counter_amplitude = abs(prof.amplitude)
+        gc.rest, gc.latch = 0.0, 1
+        return z.GuardLogic(gc)
+
+    def run(self, prof, strategy=z.STRATEGY_NONE, preview=0.0, duration=None,
+            stop_at_lift=False, record=True, start=None) -> MbResult:
+        """zmp_simulate's loop with the multibody vehicle as the plant.
+        start = (k, MultibodyVehicle) resumes a run at sample k."""
+        dt = self.dt
+        if duration is None:
+            corr = 0.5 / prof.frequency if prof.frequency > 0 else 0.5
+            duration = z.profile_end(prof) + 2 * corr + 3.0
+        n = int(math.floor(duration / dt + 0.5)) + 1
+        k0, veh = start if start is not None else (0, self.vehicle())
+        g = self.guard(prof, strategy)
+        rows_p = self.rows(preview)
+        res = MbResult()
+        t_end = None
+        for k in range(k0, n):
+            t = k * dt
+            steer = veh.steer
+            u = (steer, self.bank)
+            xl = veh.linear_state()
+            yp = z.rows_eval(rows_p, xl, u) * self.inv_ht
+            out = g.step(t, yp, steer)
+            y = veh.yzmp()
+            lf = veh.min_load_fraction()
+            res.peak = max(res.peak, abs(y))
+            res.min_load_fraction = min(res.min_load_fraction, lf)
+            if out.triggered and res.t_trigger < 0:
+                res.t_trigger = t
+            if record:
+                res.t.append(t); res.steer.append(steer); res.yzmp.append(y)
+                res.yzmp_preview.append(yp); res.min_load.append(lf)
+                res.yzmp_lin.append(z.rows_eval(self.rows_now, xl, u) * self.inv_ht)
+            if res.t_lift < 0 and lf < mb.LIFT_FRACTION:
+                res.t_lift = t
+                if stop_at_lift:
+                    break
+            if out.state == z.GUARD_HOLD and t_end is None:
+                t_end = t + SETTLE_AFTER
+            if t_end is not None and t >= t_end and stop_at_lift:
+                break
+            veh.step(g.command(t + dt, z.profile_eval(prof, t + dt)))
+        res.steer_stats = veh.stats.as_dict()
+        return res
+
+
+def mb_min_preview(runner: MbRunner, amplitude: float, frequency: float,
+                   rate_limit: float) -> dict:
+    """Smallest preview on the 0.01 s lattice whose correction #1 keeps every
+    multibody tire above 2.5 % of its static load (bisection, as the
+    library's search).  The driver-only run is simulated once and kept; a
+    corrected run restarts from its state at the trigger instant."""
+    prof = Maneuver("evasive", math.degrees(amplitude), frequency).profile(rate_limit)
+    dt = runner.dt
+    veh = runner.vehicle()
+    corr = 0.5 / frequency
+    n = int(math.floor((z.profile_end(prof) + 2 * corr + 3.0) / dt + 0.5)) + 1
+    snaps, xs, us = [], [], []
+    lifted = False
+    sims = 1
+    for k in range(n):
+        snaps.append((list(veh.x), veh.t))
+        xs.append(veh.linear_state())
+        us.append(veh.steer)
+        if veh.min_load_fraction() < mb.LIFT_FRACTION:
+            lifted = True
+            break
+        veh.step(z.profile_eval(prof, (k + 1) * dt))
+    if not lifted:
+        return {"status": "no-rollover", "min_preview": -1.0, "simulations": sims}
+    X = np.array(xs)
+    U = np.array(us)
+
+    def prevented(ip: int) -> bool:
+        nonlocal sims
+        r = runner.rows(ip * PREVIEW_STEP)
+        kx = np.array(r.kx[:6])
+        yp = (X @ kx + U * r.ku[0] + runner.bank * (r.ku[1] + r.h_bank)) * runner.inv_ht
+        over = np.nonzero(np.abs(yp) >= 1.0)[0]
+        if over.size == 0:
+            return False       # no trigger before the lift
+        k = int(over[0])
+        v2 = runner.vehicle()
+        v2.x, v2.t = list(snaps[k][0]), snaps[k][1]
+        sims += 1
+        res = runner.run(prof, z.STRATEGY_RETURN, ip * PREVIEW_STEP, stop_at_lift=True,
+                         record=False, start=(k, v2))
+        return res.t_lift < 0
+
+    hi = int(round(PREVIEW_MAX / PREVIEW_STEP))
+    if not prevented(hi):
+        return {"status": "not-preventable", "min_preview": -1.0, "simulations": sims}
+    lo = -1                  # lo fails (or is below the lattice), hi passes
+    if prevented(0):
+        hi = 0
+    else:
+        lo = 0
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if prevented(mid):
+            hi = mid
+        else:
+            lo = mid
+    return {"status": "found", "min_preview": hi * PREVIEW_STEP, "simulations": sims}
+
+
+# ---- the comparison table ----------------------------------------------------
+DEFAULT_SET = [
+    Maneuver("evasive", 2.0, 0.6), Maneuver("evasive", 3.0, 0.3),
+    Maneuver("evasive", 3.0, 1.2), Maneuver("evasive", 4.0, 0.6),
+    Maneuver("evasive", 6.0, 1.0), Maneuver("fishhook", 3.0, 0.7),
+    Maneuver("sine-dwell", 3.0, 0.7),
+]
+
+
+def compare(v, runner: MbRunner, m: Maneuver, with_preview=True, lin_search=None) -> dict:
+    rate = runner.params.steering.v_max
+    prof = m.profile(rate)
+    lin = linear_run(v, prof, speed=runner.speed, bank=runner.bank, dt=runner.dt)
+    mbr = runner.run(prof, stop_at_lift=True, record=False)
+    row = {"maneuver": m.label, "kind": m.kind, "amplitude_deg": m.amplitude_deg,
+           "frequency_hz": m.frequency, "lin_t_lift": lin["t_lift"],
+           "mb_t_lift": mbr.t_lift,
+           "dt_lift": (mbr.t_lift - lin["t_lift"]) if lin["t_lift"] >= 0 and mbr.t_lift >= 0
+           else float("nan"),
+           # yZMP of each model at the instant the multibody model lifts a wheel
+           "lin_yzmp_at_mb_lift": float("nan"), "mb_yzmp_at_lift": float("nan"),
+           "mb_min_load": mbr.min_load_fraction,
+           "steer_clipped_steps": mbr.steer_stats["clipped"],
+           "steer_max_rate_asked": mbr.steer_stats["max_rate_asked"],
+           "lin_min_preview": float("nan"), "mb_min_preview": float("nan")}
+    if mbr.t_lift >= 0:
+        k = int(round(mbr.t_lift / runner.dt))
+        if k < len(lin["yzmp"]):
+            row["lin_yzmp_at_mb_lift"] = float(lin["yzmp"][k])
+        again = runner.run(prof, duration=mbr.t_lift, record=True)
+        row["mb_yzmp_at_lift"] = again.yzmp[-1]
+    if with_preview and m.kind == "evasive":
+        ls = lin_search or LinearSearch(v, runner.speed, runner.bank, runner.dt)
+        lr = ls.cell(math.radians(m.amplitude_deg), m.frequency)
+        mr = mb_min_preview(runner, math.radians(m.amplitude_deg), m.frequency, rate)
+        row["lin_min_preview"] = lr["min_preview"] if lr["status"] == "found" else float("nan")
+        row["mb_min_preview"] = mr["min_preview"] if mr["status"] == "found" else float("nan")
+        row["lin_search"], row["mb_search"] = lr["status"], mr["status"]
+    return row
+
+
+def fmt(x, spec=".3f"):
+    return "-" if isinstance(x, float) and (math.isnan(x) or x < 0) else format(x, spec)
+
+
+def print_table(rows, out=sys.stdout):
+    hdr = ("manoeuvre", "t_lift lin", "t_lift mb", "mb-lin", "yzmp lin@mb",
+           "yzmp mb@lift", "Tmin lin", "Tmin mb", "clip")
+    print("%-26s %10s %10s %7s %11s %12s %8s %8s %5s" % hdr, file=out)
+    for r in rows:
+        print("%-26s %10s %10s %7s %11s %12s %8s %8s %5d" % (
+            r["maneuver"], fmt(r["lin_t_lift"]), fmt(r["mb_t_lift"]),
+            fmt(r["dt_lift"], "+.3f") if not math.isnan(r["dt_lift"]) else "-",
+            fmt(abs(r["lin_yzmp_at_mb_lift"]), ".2f"), fmt(abs(r["mb_yzmp_at_lift"]), ".2f"),
+            fmt(r["lin_min_preview"], ".2f"), fmt(r["mb_min_preview"], ".2f"),
+            r["steer_clipped_steps"]), file=out)
+
+
+# ---- contour (Fig. 8 a/b) ----------------------------------------------------
+def contour_grid(v, runner, amplitudes_deg, freqs, log=None):
+    ls = LinearSearch(v, runner.speed, runner.bank, runner.dt)
+    rate = runner.params.steering.v_max
+    lin = np.full((len(amplitudes_deg), len(freqs)), np.nan)
+    mbg = np.full_like(lin, np.nan)
+    status = {}
+    t0 = time.perf_counter()
+    for i, a in enumerate(amplitudes_deg):
+        for j, f in enumerate(freqs):
+            lr = ls.cell(math.radians(a), f)
+            mr = mb_min_preview(runner, math.radians(a), f, rate)
+            if lr["status"] == "found":
+                lin[i, j] = lr["min_preview"]
+            if mr["status"] == "found":
+                mbg[i, j] = mr["min_preview"]
+            status[(a, f)] = (lr["status"], mr["status"], mr["simulations"])
+            if log:
+                print("  %5.2f deg %5.2f Hz  lin %-15s %5s  mb %-15s %5s  (%d mb runs)" % (
+                    a, f, lr["status"], fmt(lin[i, j], ".2f"), mr["status"],
+                    fmt(mbg[i, j], ".2f"), mr["simulations"]), file=log, flush=True)
+    return lin, mbg, status, time.perf_counter() - t0
+
+
+def draw_contours(amps, freqs, lin, mbg, path, title_extra=""):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
+    vals = np.concatenate([lin[np.isfinite(lin)], mbg[np.isfinite(mbg)]])
+    vmax = max(0.05, float(vals.max())) if vals.size else 1.0
+    levels = np.linspace(0.0, vmax, 11)
+    F, A = np.meshgrid(freqs, amps)
+    for ax, data, name in ((axs[0], lin, "(a) linear roll model (libzmp)"),
+                           (axs[1], mbg, "(b) CommonRoad multibody")):
+        cs = ax.contourf(F, A, np.ma.masked_invalid(data), levels=levels, cmap="viridis")
+        ax.contour(F, A, np.ma.masked_invalid(data), levels=levels, colors="k",
+                   linewidths=0.4)
+        nr = ~np.isfinite(data)
+        ax.scatter(F[nr], A[nr], marker="x", color="0.4", s=14, label="no lift / not found")
+        ax.set_title(name)
+        ax.set_xlabel("steering frequency (Hz)")
+        ax.legend(loc="lower right", fontsize=8)
+    axs[0].set_ylabel("steering amplitude, road wheel (deg)")
+    fig.colorbar(cs, ax=axs, label="minimum preview (s), correction #1")
+    fig.suptitle("VW Vanagon, %.1f m/s, bank 0%s" % (SPEED, title_extra))
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def parse_list(s: str) -> list[float]:
+    if ":" in s:
+        a, b, n = s.split(":")
+        return [float(x) for x in np.linspace(float(a), float(b), int(n))]
+    return [float(x) for x in s.split(",")]
+
+
+# ---- trace (Fig. 6 style) ------------------------------------------------------
+def draw_trace(v, runner, m: Maneuver, preview, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    prof = m.profile(runner.params.steering.v_max)
+    fig, axs = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
+    for ax, strat, name in ((axs[0], z.STRATEGY_RETURN, "(a) with correction #1, T = %.2f s" % preview),
+                            (axs[1], z.STRATEGY_NONE, "(b) without correction")):
+        lin = linear_run(v, prof, strategy=strat, preview=preview, speed=runner.speed,
+                         bank=runner.bank, dt=runner.dt)
+        r = runner.run(prof, strategy=strat, preview=preview)
+        ax.plot(lin["t"], lin["yzmp"], "b-", label="linear yZMP")
+        ax.plot(lin["t"], lin["yzmp_preview"], "b--", label="linear yZMP(t+T)")
+        ax.plot(r.t, r.yzmp, "r-", label="multibody yZMP (tire loads)")
+        ax.plot(r.t, r.yzmp_preview, "r--", label="rows(T) on multibody state")
+        ax.plot(r.t, r.min_load, "g:", label="multibody min F_z / F_z,static")
+        for y in (1, -1):
+            ax.axhline(y, color="k", lw=0.5)
+        if r.t_lift >= 0:
+            ax.axvline(r.t_lift, color="r", lw=0.6)
+        ax.set_title(name)
+        ax.set_ylabel("normalised yZMP")
+        ax.set_ylim(-3, 3)
+        ax.legend(fontsize=7, loc="lower left")
+    axs[1].set_xlabel("t (s)")
+    fig.suptitle("%s, VW Vanagon %.1f m/s" % (m.label, runner.speed))
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="zmp-validate", description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="examples:\n"
+               "  zmp-validate table\n"
+               "  zmp-validate table --format csv -o table.csv --no-preview\n"
+               "  zmp-validate contour --amplitudes 2:8:4 --frequencies 0.3:1.5:4 --out build/paper/validate\n"
+               "  zmp-validate trace --amplitude 3 --frequency 0.6 --preview 0.2 --out trace.png\n")
+    ap.add_argument("--vehicle", default=None, help="roll-model INI (default vehicles/vw-vanagon.ini)")
+    ap.add_argument("--speed", type=float, default=SPEED, help="m/s (default %(default)s)")
+    ap.add_argument("--no-rate-limit", action="store_true",
+                    help="let the multibody steering move faster than the set's 0.4 rad/s")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    t = sub.add_parser("table", help="lift times, yZMP at lift, minimum previews")
+    t.add_argument("--format", choices=("text", "csv", "json"), default="text")
+    t.add_argument("-o", "--output", default="-")
+    t.add_argument("--no-preview", action="store_true", help="skip the minimum-preview searches")
+    c = sub.add_parser("contour", help="minimum preview over amplitude x frequency, both models")
+    c.add_argument("--amplitudes", default="2:8:4", help="deg: a,b,c or start:stop:count")
+    c.add_argument("--frequencies", default="0.3:1.5:5", help="Hz: a,b,c or start:stop:count")
+    c.add_argument("--out", required=True, help="directory for contour.png and contour.csv")
+    r = sub.add_parser("trace", help="yZMP time traces of one evasive manoeuvre, both models")
+    r.add_argument("--amplitude", type=float, default=3.0, help="deg")
+    r.add_argument("--frequency", type=float, default=0.6, help="Hz")
+    r.add_argument("--preview", type=float, default=0.2, help="s")
+    r.add_argument("--out", required=True, help="PNG file")
+    args = ap.parse_args(argv)
+
+    try:
+        v = z.load_vehicle(args.vehicle or default_vehicle())
+    except (z.ZmpError, FileNotFoundError) as e:
+        print(f"zmp-validate: {e}", file=sys.stderr)
+        return 2
+    runner = MbRunner(v, speed=args.speed, rate_limit=not args.no_rate_limit)
+
+    if args.cmd == "table":
+        t0 = time.perf_counter()
+        ls = None if args.no_preview else LinearSearch(v, runner.speed, runner.bank, runner.dt)
+        rows = [compare(v, runner, m, with_preview=not args.no_preview, lin_search=ls)
+                for m in DEFAULT_SET]
+        el = time.perf_counter() - t0
+        f = sys.stdout if args.output == "-" else open(args.output, "w", newline="")
+        if args.format == "text":
+            print_table(rows, f)
+            print("# %.1f s; lift: linear |yZMP| >= 1, multibody F_z < %.1f %% static; "
+                  "clip = multibody steps at the steering-rate limit" %
+                  (el, 100 * mb.LIFT_FRACTION), file=f)
+        elif args.format == "csv":
+            keys = list(rows[0].keys())
+            keys += [k for r in rows for k in r if k not in keys]
+            w = csv.DictWriter(f, fieldnames=list(dict.fromkeys(keys)))
+            w.writeheader()
+            w.writerows(rows)
+        else:
+            json.dump({"rows": rows, "seconds": el}, f, indent=1)
+        if f is not sys.stdout:
+            f.close()
+        return 0
+
+    if args.cmd == "contour":
+        amps, freqs = parse_list(args.amplitudes), parse_list(args.frequencies)
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        print("zmp-validate: %d x %d cells" % (len(amps), len(freqs)), file=sys.stderr)
+        lin, mbg, status, el = contour_grid(v, runner, amps, freqs, log=sys.stderr)
+        with open(out / "contour.csv", "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["amplitude_deg", "frequency_hz", "lin_min_preview_s", "lin_status",
+                        "mb_min_preview_s", "mb_status", "mb_runs"])
+            for i, a in enumerate(amps):
+                for j, fr in enumerate(freqs):
+                    s = status[(a, fr)]
+                    w.writerow([a, fr, fmt(lin[i, j], ".2f"), s[0], fmt(mbg[i, j], ".2f"),
+                                s[1], s[2]])
+        draw_contours(np.array(amps), np.array(freqs), lin, mbg, out / "contour.png")
+        print("zmp-validate: %s/contour.png, contour.csv (%.1f s, %.2f s per cell)" %
+              (out, el, el / (len(amps) * len(freqs))), file=sys.stderr)
+        return 0
+
+    m = Maneuver("evasive", args.amplitude, args.frequency)
+    draw_trace(v, runner, m, args.preview, args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

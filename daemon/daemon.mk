@@ -86,7 +86,7 @@ $(ZMPD_TEST_DIR)/test_zmpd: $(O)/obj/tests/daemon/test_zmpd.o $(ZMPD_OBJ) \
 $(ZMPD_TEST_DIR)/test_pipeline: $(O)/obj/tests/daemon/test_pipeline.o $(ZMPD_OBJ) \
         $(ZMPD_GEN_OBJ) $(ZMPD_SIM_OBJ) $(LIBZMP_A)
 	@mkdir -p $(@D)
-	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(LIB_LIBS)
+	$(CC) $(ALL_LDFLAGS) -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc -o $@ $^ $(CMOCKA_LIBS) $(LIB_LIBS)
 
 # Writes candump -L logs of simulated manoeuvres (golden input, bench input).
 ZMPD_SIMLOG := $(ZMPD_TEST_DIR)/zmpd-simlog

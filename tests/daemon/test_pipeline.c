@@ -1,0 +1,496 @@
+/*
+ * test_pipeline.c - zmpd's frame path in process: simulated vehicle frames
+ * through the monitor (supervision, observer, tables, guard) to captured
+ * output frames.  The trigger instant is compared with zmp_simulate's for
+ * the same manoeuvre; every kind of bad input is injected.
+ */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include <cmocka.h>
+
+#include "monitor.h"
+#include "out_frames.h"
+#include "sim_frames.h"
+
+#define VEHICLE ZMP_SRCDIR "/vehicles/gmc2500-1989.ini"
+#define MAXIN 16384
+#define MS 1000000LL
+
+/* Allocation counter: the frame path must not allocate. */
+static long allocs;
+void *__real_malloc(size_t n);
+void *__real_calloc(size_t n, size_t m);
+void *__real_realloc(void *p, size_t n);
+void *__wrap_malloc(size_t n);
+void *__wrap_calloc(size_t n, size_t m);
+void *__wrap_realloc(void *p, size_t n);
+void *__wrap_malloc(size_t n) { allocs++; return __real_malloc(n); }
+void *__wrap_calloc(size_t n, size_t m) { allocs++; return __real_calloc(n, m); }
+void *__wrap_realloc(void *p, size_t n) { allocs++; return __real_realloc(p, n); }
+
+typedef struct fixture {
+    zmpd_config cfg;
+    zmpd_model model;
+    zmpd_monitor mon;
+    capture out;
+    zmpd_frame in[MAXIN];
+    int n_in;
+    zmp_vehicle vehicle;
+    zsim_config sim;
+} fixture;
+
+static int collect(void *ctx, const zmpd_frame *f)
+{
+    fixture *x = ctx;
+    if (x->n_in >= MAXIN)
+        return 1;
+    x->in[x->n_in++] = *f;
+    return 0;
+}
+
+static int setup(void **state)
+{
+    fixture *x = calloc(1, sizeof *x);
+    zmpd_config_default(&x->cfg);
+    snprintf(x->cfg.vehicle, sizeof x->cfg.vehicle, "%s", VEHICLE);
+    x->cfg.horizon = 0.4;
+    x->cfg.guard.strategy = ZMP_STRATEGY_RETURN;
+    char err[600];
+    if (zmpd_model_build(&x->model, &x->cfg, err, sizeof err) != 0)
+        fail_msg("%s", err);
+    x->vehicle = x->model.vehicle;
+    zsim_config_default(&x->sim);
+    if (zsim_frames(&x->vehicle, &x->sim, collect, x) != 0)
+        fail_msg("simulation failed");
+    zmpd_sink sink = { capture_write, &x->out };
+    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->model, sink), 0);
+    *state = x;
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    fixture *x = *state;
+    zmpd_model_free(&x->model);
+    free(x);
+    return 0;
+}
+
+static void run_all(fixture *x)
+{
+    for (int i = 0; i < x->n_in; i++)
+        zmpd_monitor_frame(&x->mon, &x->in[i]);
+}
+
+static int count_id(const capture *c, uint32_t id)
+{
+    int n = 0;
+    for (int i = 0; i < c->n; i++)
+        n += c->f[i].id == id;
+    return n;
+}
+
+static int count_in(const fixture *x, uint32_t id)
+{
+    int n = 0;
+    for (int i = 0; i < x->n_in; i++)
+        n += x->in[i].id == id;
+    return n;
+}
+
+static double first_state_time(const fixture *x, int state)
+{
+    const double t0 = (double)x->in[0].t_ns * 1e-9;
+    for (int i = 0; i < x->out.n; i++)
+        if (x->out.f[i].id == ID_STATUS && status_of(&x->out.f[i]).state == state)
+            return status_of(&x->out.f[i]).t - t0;
+    return -1.0;
+}
+
+/* The daemon's decision instant is the simulation's, within one IMU period
+ * (the issue's acceptance criterion), and nothing allocates per frame. */
+static void test_trigger_matches_simulation(void **state)
+{
+    fixture *x = *state;
+    allocs = 0;
+    run_all(x);
+    assert_int_equal(allocs, 0);
+    double t_sim;
+    assert_int_equal(zsim_trigger_time(&x->vehicle, &x->sim, x->cfg.horizon, &t_sim), 0);
+    assert_true(t_sim > 0.0);
+    const double t_int = first_state_time(x, ZMPD_STATE_INTERVENING);
+    const double t_warn = first_state_time(x, ZMPD_STATE_WARNING);
+    print_message("zmp_simulate trigger %.4f s, zmpd INTERVENING %.4f s, WARNING %.4f s\n",
+                  t_sim, t_int, t_warn);
+    assert_true(t_int >= 0.0);
+    assert_true(fabs(t_int - t_sim) <= x->sim.dt + 1e-6);
+    assert_true(t_warn >= 0.0 && t_warn <= t_int);
+    /* The first correction asks to steer back towards rest. */
+    for (int i = 0; i < x->out.n; i++) {
+        if (x->out.f[i].id != ID_CORR)
+            continue;
+        corr_view c = corr_of(&x->out.f[i]);
+        assert_int_equal(c.active, 1);
+        assert_int_equal(c.strategy, 1);
+        assert_true(fabs(c.steer) <= fabs(x->sim.amplitude) + 1e-3);
+        break;
+    }
+}
+
+/* One status per IMU frame, echoing its counter, every CRC good; the
+ * correction of a sample precedes its status. */
+static void test_status_per_imu(void **state)
+{
+    fixture *x = *state;
+    run_all(x);
+    const int n_imu = count_in(x, 0x100);
+    assert_int_equal(count_id(&x->out, ID_STATUS), n_imu);
+    int k = 0, saw_release = 0;
+    for (int i = 0; i < x->out.n; i++) {
+        const zmpd_frame *f = &x->out.f[i];
+        assert_true(zmpd_e2e_crc_ok(f->id, f->data));
+        if (f->id == ID_STATUS) {
+            status_view s = status_of(f);
+            assert_int_equal(s.echo, (unsigned)(k % 16));
+            assert_int_equal(s.counter, (unsigned)(k % 16));
+            assert_float_equal(s.horizon, 0.4, 1e-9);
+            if (s.state == ZMPD_STATE_INTERVENING) {
+                assert_true(i > 0 && x->out.f[i - 1].id == ID_CORR);
+                assert_int_equal(corr_of(&x->out.f[i - 1]).active, 1);
+            }
+            /* Time to lift is within the horizon, and 0 when lifting now. */
+            if (s.ttl >= 0.0)
+                assert_true(s.ttl <= 0.4 + 0.01);
+            if (fabs(s.now) >= 1.0 + 1e-3)
+                assert_float_equal(s.ttl, 0.0, 1e-9);
+            k++;
+        } else if (f->id == ID_CORR && !corr_of(f).active) {
+            saw_release = 1;
+        }
+    }
+    assert_true(saw_release);
+    /* ZMP_DIAG once per second of log time, all counters zero. */
+    const double span = (double)(x->in[x->n_in - 1].t_ns - x->in[0].t_ns) * 1e-9;
+    assert_int_equal(count_id(&x->out, ID_DIAG), (int)floor(span));
+    for (int i = 0; i < x->out.n; i++)
+        if (x->out.f[i].id == ID_DIAG) {
+            diag_view d = diag_of(&x->out.f[i]);
+            assert_int_equal(d.bad_crc + d.counter_jumps + d.stale + d.out_of_range +
+                             d.bus_errors + d.overruns + d.bad_length, 0);
+        }
+}
+
+/* The same run twice gives the same frames: replays are exact. */
+static void test_deterministic(void **state)
+{
+    fixture *x = *state;
+    run_all(x);
+    static capture first;
+    first = x->out;
+    zmpd_sink sink = { capture_write, &x->out };
+    x->out.n = 0;
+    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->model, sink), 0);
+    run_all(x);
+    assert_int_equal(first.n, x->out.n);
+    for (int i = 0; i < first.n; i++) {
+        assert_true(first.f[i].t_ns == x->out.f[i].t_ns);
+        assert_memory_equal(first.f[i].data, x->out.f[i].data, 8);
+    }
+}
+
+/* Frames that must be dropped -- bad CRC, wrong length, other ids, remote
+ * and extended frames -- added to a clean run change no decision: the
+ * status and correction frames are identical; ZMP_DIAG counts them. */
+static void test_garbage_changes_nothing(void **state)
+{
+    fixture *x = *state;
+    run_all(x);
+    static capture clean;
+    clean = x->out;
+
+    static zmpd_frame mixed[MAXIN * 3];
+    int n = 0;
+    uint32_t rnd = 12345;
+    unsigned bad_crc = 0, bad_len = 0;
+    for (int i = 0; i < x->n_in; i++) {
+        mixed[n++] = x->in[i];
+        for (int j = 0; j < 2; j++) {
+            zmpd_frame g = x->in[i];
+            rnd = rnd * 1103515245u + 12345u;
+            for (int b = 0; b < 8; b++)
+                g.data[b] = (uint8_t)((rnd >> (b * 3)) ^ (rnd >> 16));
+            switch ((rnd >> 24) % 5) {
+            case 0: g.id = 0x100 + (rnd >> 8) % 5; g.len = (uint8_t)((rnd >> 4) % 8); bad_len++; break;
+            case 1: g.id = (rnd >> 5) & 0x7ff; break;
+            case 2: g.flags = ZMPD_FRAME_EFF; g.id = 0x100; break;
+            case 3: g.flags = ZMPD_FRAME_RTR; break;
+            default: g.id = 0x100 + (rnd >> 8) % 5; g.len = 8; break;
+            }
+            /* A random frame on an input id that happens to carry a good
+             * CRC is a valid frame, not garbage: make sure it is bad. */
+            if (g.len == 8 && !g.flags && g.id >= 0x100 && g.id <= 0x104) {
+                if (zmpd_e2e_crc_ok(g.id, g.data))
+                    g.data[0] ^= 0x5a;
+                bad_crc++;
+            }
+            mixed[n++] = g;
+        }
+    }
+    zmpd_sink sink = { capture_write, &x->out };
+    x->out.n = 0;
+    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->model, sink), 0);
+    for (int i = 0; i < n; i++)
+        zmpd_monitor_frame(&x->mon, &mixed[i]);
+
+    int a = 0, b = 0;
+    unsigned diag_crc = 0;
+    for (;;) {
+        while (a < clean.n && clean.f[a].id == ID_DIAG)
+            a++;
+        while (b < x->out.n && x->out.f[b].id == ID_DIAG)
+            diag_crc += diag_of(&x->out.f[b++]).bad_crc;
+        if (a >= clean.n || b >= x->out.n)
+            break;
+        assert_int_equal(clean.f[a].id, x->out.f[b].id);
+        assert_memory_equal(clean.f[a].data, x->out.f[b].data, 8);
+        a++;
+        b++;
+    }
+    assert_int_equal(a, clean.n);
+    assert_int_equal(b, x->out.n);
+    assert_int_equal(x->mon.total.bad_crc, bad_crc);
+    assert_true(x->mon.total.bad_length > 0);
+    assert_true(diag_crc > 0 && diag_crc <= bad_crc);
+}
+
+/* A corrupted IMU frame gets no answer and no observer step; the next one
+ * shows a counter jump (its predecessor was never accepted) and is
+ * dropped too: the rule of the DBC comment. */
+static void test_bad_imu_dropped(void **state)
+{
+    fixture *x = *state;
+    /* Isolated losses (every fifth IMU frame), so that the IMU never goes
+     * stale and no timer status fills the gap. */
+    int corrupted = 0, imu = 0;
+    for (int i = 0; i < x->n_in; i++)
+        if (x->in[i].id == 0x100 && imu++ % 5 == 4 && corrupted < 5) {
+            x->in[i].data[3] ^= 0x01;
+            corrupted++;
+        }
+    run_all(x);
+    assert_int_equal(count_id(&x->out, ID_STATUS), count_in(x, 0x100) - 10);
+    assert_int_equal(x->mon.total.bad_crc, 5);
+    assert_int_equal(x->mon.total.counter_jumps, 5);
+}
+
+/* Counter jump: the frame after a lost one is dropped, the next is used. */
+static void test_counter_jump(void **state)
+{
+    fixture *x = *state;
+    /* Remove one IMU frame (as if lost on the bus) in the middle. */
+    int k = 0, removed = -1;
+    for (int i = 0; i < x->n_in; i++) {
+        if (x->in[i].id == 0x100 && removed < 0 && i > 300) {
+            removed = i;
+            continue;
+        }
+        x->in[k++] = x->in[i];
+    }
+    x->n_in = k;
+    run_all(x);
+    assert_int_equal(x->mon.total.counter_jumps, 1);
+    assert_int_equal(count_id(&x->out, ID_STATUS), count_in(x, 0x100) - 1);
+}
+
+static void test_out_of_range(void **state)
+{
+    fixture *x = *state;
+    /* A steering frame with a raw value beyond 0.8 rad, properly
+     * protected: counted and dropped, the previous steering stays. */
+    for (int i = 0; i < x->n_in; i++)
+        if (x->in[i].id == 0x101 && i > 200) {
+            zmpd_frame *f = &x->in[i];
+            f->data[2] = 0x40;
+            f->data[3] = 0x7f;   /* 32576 * 5e-5 = 1.63 rad */
+            zmpd_e2e_protect(f->id, f->data, zmpd_e2e_counter(f->data));
+            break;
+        }
+    run_all(x);
+    assert_int_equal(x->mon.total.out_of_range, 1);
+    /* The next STEERING frame is a counter jump (its predecessor was not
+     * accepted): drop-and-resync costs one more frame. */
+    assert_int_equal(x->mon.total.counter_jumps, 1);
+    assert_int_equal(count_id(&x->out, ID_STATUS), count_in(x, 0x100));
+}
+
+/* IMU lost: DEGRADED within 3 cycle times (plus one supervision tick) of
+ * the last frame, no correction while degraded, back when IMU returns. */
+static void test_stale_degraded_recovery(void **state)
+{
+    fixture *x = *state;
+    const int64_t t0 = x->in[0].t_ns;
+    const int64_t gap_from = t0 + 450 * MS, gap_to = t0 + 650 * MS;
+    int k = 0;
+    int64_t last_imu = 0;
+    for (int i = 0; i < x->n_in; i++) {
+        const zmpd_frame *f = &x->in[i];
+        if (f->id == 0x100 && f->t_ns >= gap_from && f->t_ns < gap_to)
+            continue;
+        if (f->id == 0x100 && f->t_ns < gap_from)
+            last_imu = f->t_ns;
+        x->in[k++] = *f;
+    }
+    x->n_in = k;
+    run_all(x);
+    int64_t first_degraded = -1, first_back = -1;
+    for (int i = 0; i < x->out.n; i++) {
+        const zmpd_frame *f = &x->out.f[i];
+        if (f->t_ns < gap_from)
+            continue;
+        if (f->id == ID_STATUS) {
+            status_view s = status_of(f);
+            if (s.state == ZMPD_STATE_DEGRADED && first_degraded < 0)
+                first_degraded = f->t_ns;
+            if (s.state != ZMPD_STATE_DEGRADED && first_degraded >= 0 && first_back < 0)
+                first_back = f->t_ns;
+        }
+        if (f->id == ID_CORR && first_degraded >= 0 && f->t_ns < gap_to)
+            assert_int_equal(corr_of(f).active, 0);
+    }
+    assert_true(first_degraded > 0);
+    assert_true(first_degraded - last_imu <= 3 * 10 * MS + 10 * MS);
+    assert_true(first_degraded - last_imu > 3 * 10 * MS);
+    assert_true(first_back >= gap_to && first_back < gap_to + 10 * MS);
+    /* Statuses kept coming from the supervision timer, one per period. */
+    int timer_statuses = 0;
+    for (int i = 0; i < x->out.n; i++)
+        if (x->out.f[i].id == ID_STATUS && x->out.f[i].t_ns >= first_degraded &&
+            x->out.f[i].t_ns < gap_to)
+            timer_statuses++;
+    assert_true(timer_statuses >= 15);
+    assert_true(x->mon.total.stale >= 1);
+}
+
+static void test_degraded_before_inputs(void **state)
+{
+    fixture *x = *state;
+    /* IMU alone: no steering, no speed. */
+    for (int i = 0; i < x->n_in && i < 200; i++)
+        if (x->in[i].id == 0x100)
+            zmpd_monitor_frame(&x->mon, &x->in[i]);
+    assert_true(count_id(&x->out, ID_STATUS) > 0);
+    for (int i = 0; i < x->out.n; i++) {
+        assert_int_not_equal(x->out.f[i].id, ID_CORR);
+        if (x->out.f[i].id == ID_STATUS)
+            assert_int_equal(status_of(&x->out.f[i]).state, ZMPD_STATE_DEGRADED);
+    }
+}
+
+static void test_speed_outside_tables(void **state)
+{
+    fixture *x = *state;
+    for (int i = 0; i < x->n_in; i++)
+        if (x->in[i].id == 0x102)
+            zsim_speed(60.0, zmpd_e2e_counter(x->in[i].data), &x->in[i]);   /* grid ends at 45 */
+    run_all(x);
+    for (int i = 0; i < x->out.n; i++) {
+        if (x->out.f[i].id == ID_STATUS)
+            assert_int_equal(status_of(&x->out.f[i]).state, ZMPD_STATE_DEGRADED);
+        assert_int_not_equal(x->out.f[i].id, ID_CORR);
+    }
+}
+
+static void test_error_frames_and_diag(void **state)
+{
+    fixture *x = *state;
+    zmpd_frame e;
+    memset(&e, 0, sizeof e);
+    e.flags = ZMPD_FRAME_ERR;
+    e.len = 8;
+    int k = 0;
+    static zmpd_frame more[MAXIN + 16];
+    for (int i = 0; i < x->n_in; i++) {
+        more[k++] = x->in[i];
+        if (i == 100 || i == 101) {
+            e.t_ns = x->in[i].t_ns + 1000;
+            e.id = i == 100 ? 0x40 /* bus off */ : 0x88;
+            more[k++] = e;
+        }
+    }
+    for (int i = 0; i < k; i++)
+        zmpd_monitor_frame(&x->mon, &more[i]);
+    assert_int_equal(x->mon.total.bus_errors, 2);
+    assert_int_equal(x->mon.total.bus_off, 1);
+    int found = 0;
+    for (int i = 0; i < x->out.n && !found; i++)
+        if (x->out.f[i].id == ID_DIAG) {
+            diag_view d = diag_of(&x->out.f[i]);
+            assert_int_equal(d.bus_errors, 2);
+            found = 1;
+        }
+    assert_true(found);
+    /* Counters restart with each ZMP_DIAG. */
+    int seen = 0;
+    for (int i = 0; i < x->out.n; i++)
+        if (x->out.f[i].id == ID_DIAG && seen++ > 0)
+            assert_int_equal(diag_of(&x->out.f[i]).bus_errors, 0);
+}
+
+static void test_tx_overrun_counted(void **state)
+{
+    fixture *x = *state;
+    x->out.fail_with = -ENOBUFS;
+    for (int i = 0; i < x->n_in && i < 500; i++)
+        zmpd_monitor_frame(&x->mon, &x->in[i]);
+    assert_true(x->mon.total.tx_fail > 0);
+    x->out.fail_with = 0;
+    for (int i = 500; i < x->n_in; i++)
+        zmpd_monitor_frame(&x->mon, &x->in[i]);
+    int found = 0;
+    for (int i = 0; i < x->out.n; i++)
+        if (x->out.f[i].id == ID_DIAG && diag_of(&x->out.f[i]).overruns > 0)
+            found = 1;
+    assert_true(found);
+}
+
+/* Monitor-only strategy warns but never corrects. */
+static void test_strategy_none(void **state)
+{
+    fixture *x = *state;
+    x->cfg.guard.strategy = ZMP_STRATEGY_NONE;
+    zmpd_sink sink = { capture_write, &x->out };
+    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->model, sink), 0);
+    run_all(x);
+    assert_int_equal(count_id(&x->out, ID_CORR), 0);
+    assert_true(first_state_time(x, ZMPD_STATE_WARNING) > 0.0);
+    assert_true(first_state_time(x, ZMPD_STATE_INTERVENING) < 0.0);
+}
+
+#define T(f) cmocka_unit_test_setup_teardown(f, setup, teardown)
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        T(test_trigger_matches_simulation),
+        T(test_status_per_imu),
+        T(test_deterministic),
+        T(test_garbage_changes_nothing),
+        T(test_bad_imu_dropped),
+        T(test_counter_jump),
+        T(test_out_of_range),
+        T(test_stale_degraded_recovery),
+        T(test_degraded_before_inputs),
+        T(test_speed_outside_tables),
+        T(test_error_frames_and_diag),
+        T(test_tx_overrun_counted),
+        T(test_strategy_none),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

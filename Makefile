@@ -43,10 +43,12 @@ INSTALL_TARGETS :=
 include lib/lib.mk
 include tools/tools.mk
 include tests/unit/unit.mk
+include tests/bench/bench.mk
 -include daemon/daemon.mk
 -include tools/zmptools/python.mk
 -include tools/vm/vm.mk
 -include tools/paper.mk
+-include tools/validate.mk
 
 all: $(BUILD_TARGETS)
 

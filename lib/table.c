@@ -181,7 +181,7 @@ int zmp_table_build_into(const zmp_vehicle *v, const zmp_table_config *cfg,
         if (rc != ZMP_OK)
             break;
         for (int h = 0; h < nh; h++) {
-            double *e = t.rows + ((size_t)s * nh + h) * ENTRY;
+            double *e = t.rows + ((size_t)h * ns + s) * ENTRY;
             for (int j = 0; j < RL; j++) {
                 const size_t k = (size_t)h * RL + j;
                 e[j] = r0[k];
@@ -250,16 +250,18 @@ int zmp_table_locate(const zmp_table *t, double U, zmp_speed_pos *pos)
     return ZMP_OK;
 }
 
+/* Horizon-major: a look-up at one horizon reads two neighbouring speed
+ * nodes, 256 contiguous bytes, and a slowly changing speed stays in cache. */
 static inline const double *entry(const zmp_table *t, int speed, int ih)
 {
-    return t->rows + ((size_t)speed * (size_t)t->cfg.horizons.n + (size_t)ih) * ENTRY;
+    return t->rows + ((size_t)ih * (size_t)t->cfg.speeds.n + (size_t)speed) * ENTRY;
 }
 
 double zmp_table_eval_at(const zmp_table *t, const zmp_speed_pos *pos, int ih,
                          const double *xr, const double u[ZMP_NU])
 {
     const double *e0 = entry(t, pos->cell, ih);
-    const double *e1 = entry(t, pos->cell + 1, ih);
+    const double *e1 = e0 + ENTRY;   /* the next speed node, adjacent */
     const double *w = pos->w;
     double y = t->h_bank * u[ZMP_U_BANK];
     /* Fold the four Hermite terms into each weight before the dot product:

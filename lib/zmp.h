@@ -236,7 +236,7 @@ typedef struct zmp_table {
     double h_bank;                 /* h_sr */
     double inv_half_track;         /* 2 / T_r */
     double inv_du;                 /* 1 / speed step */
-    /* rows[(speed * n_horizons + horizon) * 2 * ZMP_ROW_LEN]: value, slope */
+    /* rows[(horizon * n_speeds + speed) * 2 * ZMP_ROW_LEN]: value, slope */
     double *rows;
     /* discrete model per speed (reduced): ad[nr][nr], bd[nr][2] + slopes */
     double *disc;

@@ -57,6 +57,7 @@ static int collect(void *ctx, const zmpd_frame *f)
 
 static int setup(void **state)
 {
+    zmpd_log_set_level(ZMPD_LOG_ERR);
     fixture *x = calloc(1, sizeof *x);
     zmpd_config_default(&x->cfg);
     snprintf(x->cfg.vehicle, sizeof x->cfg.vehicle, "%s", VEHICLE);

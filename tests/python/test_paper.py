@@ -58,6 +58,8 @@ def write_synthetic(data: Path) -> None:
         pv = np.arange(0, 0.61, 0.01)
         (data / f"peaks{m}.csv").write_text("preview_s,peak_now\n" + "".join(
             f"{p:.2f},{1.4 - 1.3 * p:.4f}\n" for p in pv))
+        (data / f"sides{m}.csv").write_text("preview_s,peak_pos,peak_neg\n" + "".join(
+            f"{p:.2f},{1.4 - 1.3 * p:.4f},{0.2 + 0.8 * p:.4f}\n" for p in pv))
         t = np.arange(0, 4, 0.01)
         for suffix, state in (("", "RETURNING"), ("_off", "DRIVER")):
             rows = [f"{x:.3f},{-0.15 * min(x, 1):.5f},{-1.2 * math.sin(x):.4f},"
@@ -68,6 +70,9 @@ def write_synthetic(data: Path) -> None:
     (data / "bode.csv").write_text("freq_hz,mag_now,phase_now_deg,mag_preview,phase_preview_deg\n"
                                    + "".join(f"{x},{5 / (1 + x)},{-10 * x},{6 / (1 + x / 2)},{-5 * x}\n"
                                              for x in f))
+    (data / "driver_side2.csv").write_text(
+        "amplitude_deg,frequency_hz,driver_side_min_preview_s\n"
+        + "".join(f"{a},{f},{float(cell(a, f)[0] or 'nan') - 0.15:.2f}\n" for a in AMPS for f in FREQS[:3]))
     speeds = list(range(10, 41, 2))
     (data / "speed_nolag.csv").write_text(sweep_csv([-23], [0.2], speeds=speeds))
     lag = sweep_csv([-23], [0.2], speeds=speeds, shift=0.01)
@@ -143,3 +148,16 @@ def test_cached_run_draws_every_figure_and_the_report(tmp_path):
         assert f"]({name})" in text
     assert "| 1 | (-8.5°, 0.55 Hz), correction #1" in text
     assert "Agrees?" in text and "judged rows agree" in text
+
+
+def test_sim_summary_and_driver_side():
+    text = ("peak |yZMP| 1.4184 at t = 1.905 s (max +0.9567, min -1.4184); correction triggered "
+            "at t = 0.583 s; wheel lift at t = 1.625 s\n")
+    assert paper.parse_summary(text) == (0.9567, 1.4184)
+    with pytest.raises(ValueError):
+        paper.parse_summary("garbage")
+    assert paper.driver_side({"yzmp_now": np.array([0.0, 2.1, -0.3])}) == 1
+    assert paper.driver_side({"yzmp_now": np.array([0.0, 0.4, -1.3])}) == -1
+    x = np.array([0.0, 0.1, 0.2])
+    assert report.first_below(x, np.array([1.2, 0.97, 0.5])) == 0.1
+    assert math.isnan(report.first_below(x, np.array([1.2, 1.1, 1.0])))

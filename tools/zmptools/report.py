@@ -1,0 +1,404 @@
+"""REPORT.md for `make paper`: each of our numbers beside the paper's.
+
+The comparison is mechanical: every row states the paper's value, ours, the
+criterion and whether ours meets it.  Tolerance +-0.03 s (+-0.02 s for the
+(-8.5 deg, 0.55 Hz) case) as issue 3 asks; nothing is adjusted to agree.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from zmptools.paper import (AMPLITUDES, BAND, EXAMPLE, FREQUENCIES, SKID_HZ, SPEED_CASE, WORST, Data,
+                            Grid, driver_side, point_preview)
+
+TOL = 0.03
+TOL_EXAMPLE = 0.02
+TREND_MIN = 0.90   # share of adjacent cell pairs that must follow a stated trend
+
+
+def fmt(x: float, nd: int = 2) -> str:
+    return "—" if x is None or not math.isfinite(x) else f"{x:.{nd}f}"
+
+
+def yesno(ok: bool | None) -> str:
+    return "n/a" if ok is None else ("**yes**" if ok else "**NO**")
+
+
+@dataclass
+class Row:
+    item: str
+    paper: str
+    ours: str
+    agrees: bool | None
+    criterion: str
+    note: str = ""
+
+
+# ---- measures over grids ---------------------------------------------------------
+def found(g: Grid) -> np.ndarray:
+    return g.preview[np.isfinite(g.preview)]
+
+
+def grid_range(g: Grid) -> tuple[float, float]:
+    v = found(g)
+    return (float(v.min()), float(v.max())) if v.size else (math.nan, math.nan)
+
+
+def grid_max(g: Grid) -> tuple[float, float, float]:
+    """Largest min preview and where: (value, amplitude, frequency)."""
+    if not np.isfinite(g.preview).any():
+        return math.nan, math.nan, math.nan
+    i, j = np.unravel_index(np.nanargmax(g.preview), g.preview.shape)
+    return float(g.preview[i, j]), float(g.amplitudes[i]), float(g.frequencies[j])
+
+
+def trend(g: Grid, along: str, fmax: float | None = None) -> tuple[int, int, int]:
+    """Adjacent pairs of found cells along frequency (preview should fall as f
+    rises) or amplitude (preview should rise with |A|).  Returns (pairs,
+    pairs that do not go against the trend, pairs that strictly follow it)."""
+    p = g.preview
+    if fmax is not None:
+        p = p[:, g.frequencies < fmax]
+    if along == "frequency":
+        d = p[:, :-1] - p[:, 1:]          # > 0: falls with frequency
+    else:
+        order = np.argsort(np.abs(g.amplitudes))
+        q = p[order]
+        d = q[1:] - q[:-1]                # > 0: rises with |A|
+    d = d[np.isfinite(d)]
+    eps = 1e-9
+    return int(d.size), int(np.count_nonzero(d >= -eps)), int(np.count_nonzero(d > eps))
+
+
+def paired(g_ref: Grid, g: Grid, fmax: float | None = None) -> np.ndarray:
+    """g - g_ref over the cells found in both (same axes required)."""
+    if not (np.allclose(g_ref.amplitudes, g.amplitudes) and np.allclose(g_ref.frequencies, g.frequencies)):
+        raise ValueError("grids on different axes")
+    d = g.preview - g_ref.preview
+    if fmax is not None:
+        d = d[:, g.frequencies < fmax]
+    return d[np.isfinite(d)]
+
+
+def band_share(g: Grid) -> tuple[int, int]:
+    """Found cells whose peak at the min preview lies in the 0.97-0.98 band."""
+    v = g.peak_at_min[np.isfinite(g.peak_at_min)]
+    return int(np.count_nonzero((v >= BAND[0] - 1e-9) & (v <= BAND[1] + 1e-9))), int(v.size)
+
+
+def near(x: float, ref: float, tol: float = TOL) -> bool:
+    return math.isfinite(x) and abs(x - ref) <= tol + 1e-9
+
+
+def stats(d: np.ndarray) -> str:
+    if d.size == 0:
+        return "no common cells"
+    return (f"mean {d.mean():+.3f}, median {np.median(d):+.2f}, "
+            f"range {d.min():+.2f}…{d.max():+.2f} s over {d.size} cells")
+
+
+def driver_side_gain(d: Data):
+    """(#1 - #2 judged on the driver's side only, #1 - #2 as found) over the
+    cells of the driver-side diagnostic where all three are found."""
+    c = d.driver_side
+    if c is None:
+        return None
+    dd, dboth = [], []
+    for a, f, t in zip(c["amplitude_deg"], c["frequency_hz"], c["driver_side_min_preview_s"]):
+        t1, s1 = d.grids["grid1"].at(a, f)
+        t2, s2 = d.grids["grid2"].at(a, f)
+        if math.isfinite(t) and s1 == "found" and s2 == "found":
+            dd.append(t1 - t)
+            dboth.append(t1 - t2)
+    return np.array(dd), np.array(dboth)
+
+
+def speed_delta(d: Data, below: bool) -> np.ndarray:
+    a, b = d.speed["nolag"], d.speed["lag"]
+    out = []
+    for k, u in enumerate(a["speed_mps"]):
+        j = np.flatnonzero(np.isclose(b["speed_mps"], u))
+        if not j.size or a["status"][k] != "found" or b["status"][j[0]] != "found":
+            continue
+        if (u < 16) == below:
+            out.append(b["min_preview_s"][j[0]] - a["min_preview_s"][k])
+    return np.array(out)
+
+
+# ---- the rows ----------------------------------------------------------------------
+def rows(d: Data) -> list[Row]:
+    g = d.grids
+    R: list[Row] = []
+    a, f = EXAMPLE
+
+    t1, s1 = point_preview(d.points["example1"], a, f)
+    pk = d.points["example1"]["peak_at_min_preview"][0]
+    R.append(Row(f"({a:g}°, {f:g} Hz), correction #1: min preview", "0.33 s",
+                 f"{fmt(t1)} s" if s1 == "found" else s1, s1 == "found" and near(t1, 0.33, TOL_EXAMPLE),
+                 "±0.02 s", f"peak current yZMP at that preview {fmt(pk, 3)} (Fig. 5)"))
+    t2, s2 = point_preview(d.points["example2"], a, f)
+    R.append(Row(f"({a:g}°, {f:g} Hz), correction #2: min preview", "not stated (Fig. 11)",
+                 f"{fmt(t2)} s" if s2 == "found" else s2, None, "—"))
+
+    mx, ma, mf = grid_max(g["grid1"])
+    R.append(Row("Largest min preview over the grid, #1", "0.66 s at (−23°, 0.16 Hz)",
+                 f"{fmt(mx)} s at ({ma:g}°, {mf:g} Hz)", near(mx, 0.66), "value ±0.03 s",
+                 "our grid reaches −24° and 0.15 Hz, a little past the paper's worst cell"))
+    tw, sw = point_preview(d.ssf["v1"][1], *WORST)
+    R.append(Row(f"Min preview at ({WORST[0]:g}°, {WORST[1]:g} Hz), #1", "0.66 s",
+                 f"{fmt(tw)} s" if sw == "found" else sw, sw == "found" and near(tw, 0.66), "±0.03 s"))
+    lo, hi = grid_range(g["grid1"])
+    R.append(Row("Range of min preview, #1", "≈ 0.1–0.7 s", f"{fmt(lo)}–{fmt(hi)} s",
+                 round(lo, 1) == 0.1 and round(hi, 1) == 0.7, "both ends rounded to 0.1 s, as stated",
+                 f"{g['grid1'].count('found')} found, {g['grid1'].count('no_rollover')} no rollover, "
+                 f"{g['grid1'].count('not_preventable')} not preventable of {g['grid1'].cells} cells"))
+    for along, claim in (("frequency", "falls as frequency rises"), ("amplitude", "rises with the steering magnitude")):
+        n, ok, strict = trend(g["grid1"], along)
+        share = ok / n if n else math.nan
+        R.append(Row(f"Trend, #1: preview {claim}", "yes (Figs. 7, 8)",
+                     f"{ok}/{n} adjacent pairs ({100 * share:.1f} %) do not go against it; "
+                     f"{strict} strictly follow it",
+                     n > 0 and share >= TREND_MIN, f"≥ {100 * TREND_MIN:.0f} % of pairs"))
+
+    d21 = -paired(g["grid1"], g["grid2"], SKID_HZ)   # #1 - #2: positive = #2 needs less
+    R.append(Row(f"#2 needs less than #1 below {SKID_HZ} Hz", "≈ 0.1 s less",
+                 (f"{abs(d21.mean()):.3f} s {'less' if d21.mean() > 0 else 'MORE'} on average"
+                  if d21.size else "no common cells"),
+                 bool(d21.size) and near(float(d21.mean()), 0.1), "mean ±0.03 s",
+                 "(#1 − #2): " + stats(d21)))
+    ds_ = driver_side_gain(d)
+    if ds_ is not None:
+        dd, dboth = ds_
+        R.append(Row(f"… the same judged on the driver's side only (diagnostic, {dd.size} cells)",
+                     "≈ 0.1 s less",
+                     f"{abs(dd.mean()):.3f} s {'less' if dd.mean() > 0 else 'MORE'} on average"
+                     if dd.size else "no cells",
+                     None, "—",
+                     "(#1 − #2, driver's side only): " + stats(dd) + "; the same cells judged on both "
+                     f"sides: mean {dboth.mean():+.3f} s" if dd.size else ""))
+    for m in (1, 2):
+        dl = paired(g[f"grid{m}"], g[f"grid{m}_lag"])
+        med = float(np.median(dl)) if dl.size else math.nan
+        R.append(Row(f"Tire lag adds, #{m} (whole grid)", "0.01–0.02 s, every cell",
+                     f"median {med:+.2f} s", bool(dl.size) and 0.01 - 1e-9 <= med <= 0.02 + 1e-9,
+                     "median in 0.01–0.02 s",
+                     stats(dl) + f"; {np.count_nonzero(dl > 1e-9)} cells increase, "
+                     f"{np.count_nonzero(dl < -1e-9)} decrease"))
+    lag_max = max(grid_max(g["grid1_lag"])[0], grid_max(g["grid2_lag"])[0])
+    R.append(Row("Largest min preview with tire lag (both corrections)", "0.67 s (0.66 s without)",
+                 f"{fmt(lag_max)} s ({fmt(max(grid_max(g['grid1'])[0], grid_max(g['grid2'])[0]))} s without)",
+                 near(lag_max, 0.67), "±0.03 s"))
+    ds = speed_delta(d, below=True)
+    R.append(Row(f"Tire lag adds below 16 m/s ({SPEED_CASE[0]:g}°, {SPEED_CASE[1]:g} Hz)", "≈ 0.04 s",
+                 f"{ds.mean():+.3f} s" if ds.size else "no data", bool(ds.size) and near(float(ds.mean()), 0.04),
+                 "mean ±0.03 s", stats(ds)))
+    ds = speed_delta(d, below=False)
+    R.append(Row("Tire lag adds at 16 m/s and above", "0.01–0.02 s",
+                 f"{ds.mean():+.3f} s" if ds.size else "no data",
+                 bool(ds.size) and 0.005 <= float(ds.mean()) <= 0.025, "mean in 0.005–0.025 s", stats(ds)))
+
+    for bank, paper_lo, paper_hi in ((0, 0.07, 0.55), (4, 0.10, 0.55)):
+        gb = g[f"grid1_bank{bank}"]
+        lo, hi = grid_range(gb)
+        R.append(Row(f"Range of min preview, bank {bank}°", f"{paper_lo:.2f}–{paper_hi:.2f} s",
+                     f"{fmt(lo)}–{fmt(hi)} s", near(lo, paper_lo) and near(hi, paper_hi),
+                     "both ends ±0.03 s",
+                     f"{gb.count('found')} found, {gb.count('no_rollover')} no rollover, "
+                     f"{gb.count('not_preventable')} not preventable"))
+    for bank in (0, 4):
+        dd = -paired(g["grid1"], g[f"grid1_bank{bank}"])
+        gb = g[f"grid1_bank{bank}"]
+        dp = g["grid1"].peak_uncorrected - gb.peak_uncorrected
+        dp = dp[np.isfinite(dp)]
+        R.append(Row(f"Average decrease, bank {bank}° vs 8°", "0.06 s",
+                     f"{dd.mean():.3f} s" if dd.size else "no common cells",
+                     bool(dd.size) and near(float(dd.mean()), 0.06), "mean ±0.03 s",
+                     "(8° − bank): " + stats(dd) + f"; the uncorrected peak yZMP is only "
+                     f"{dp.mean():+.3f} higher at 8° on average"))
+    n8, n0, n4 = (g[k].count("no_rollover") for k in ("grid1", "grid1_bank0", "grid1_bank4"))
+    R.append(Row("No-rollover zone grows on the flat road", "yes (Fig. 18)",
+                 f"{n0} cells at 0°, {n4} at 4°, {n8} at 8°", n0 > n8, "cells(0°) > cells(8°)"))
+
+    dv2 = paired(g["grid1"], g["grid1_v2"])
+    dv3 = paired(g["grid1_v2"], g["grid1_v3"])
+    R.append(Row("Lowered CG needs less preview", "yes (Fig. 16)",
+                 f"v2 − v1 mean {fmt(dv2.mean() if dv2.size else math.nan, 3)} s; "
+                 f"v3 − v2 mean {fmt(dv3.mean() if dv3.size else math.nan, 3)} s",
+                 bool(dv2.size) and bool(dv3.size) and dv2.mean() < 0 and dv3.mean() < 0,
+                 "both means < 0",
+                 f"cells with more preview: v2 {np.count_nonzero(dv2 > 1e-9)}/{dv2.size}, "
+                 f"v3 {np.count_nonzero(dv3 > 1e-9)}/{dv3.size}"))
+    c1, c2, c3 = (g[k].count("no_rollover") for k in ("grid1", "grid1_v2", "grid1_v3"))
+    R.append(Row("Lowered CG: larger no-rollover zone", "yes (Fig. 16)",
+                 f"{c1} → {c2} → {c3} of {g['grid1'].cells} cells (SSF "
+                 f"{d.ssf['v1'][0]:.3f}, {d.ssf['v2'][0]:.3f}, {d.ssf['v3'][0]:.3f})",
+                 c1 < c2 < c3, "strictly growing"))
+    vals = []
+    for v in ("v1", "v2", "v3"):
+        t, st = point_preview(d.ssf[v][1], *WORST)
+        vals.append(t if st == "found" else (0.0 if st == "no_rollover" else math.nan))
+    mono = all(math.isfinite(x) for x in vals) and vals[0] > vals[1] > vals[2]
+    R.append(Row(f"Preview falls with SSF at ({WORST[0]:g}°, {WORST[1]:g} Hz)", "yes (Fig. 17)",
+                 " → ".join(fmt(x) for x in vals) + " s", mono, "strictly falling",
+                 "0.00 means no rollover"))
+
+    gt = g["grid1_trim"]
+    dt_ = paired(g["grid1"], gt)
+    lo, hi = grid_range(gt)
+    tt, st = point_preview(d.points["example1_trim"], a, f)
+    R.append(Row("Trim initial state instead of zero, #1", "not in the paper (zero state)",
+                 f"range {fmt(lo)}–{fmt(hi)} s; ({a:g}°, {f:g} Hz): "
+                 f"{fmt(tt) + ' s' if st == 'found' else st}", None, "—",
+                 "(trim − zero): " + stats(dt_) + f"; no rollover {gt.count('no_rollover')} vs "
+                 f"{g['grid1'].count('no_rollover')} cells"))
+    inb, nf = band_share(g["grid1"])
+    R.append(Row("Peak at the min preview inside 0.97–0.98, #1", "the paper's stop rule",
+                 f"{inb}/{nf} cells", None, "—",
+                 "we stop at the first preview with peak < 0.98 on the 0.01 s lattice; "
+                 "the peak can fall past 0.97 within one step"))
+    return R
+
+
+def first_below(x: np.ndarray, y: np.ndarray, accept: float = BAND[1]) -> float:
+    k = np.flatnonzero(y < accept)
+    return float(x[k[0]]) if k.size else math.nan
+
+
+def second_correction_text(d: Data) -> list[str]:
+    """Which lift sets correction #2's preview: the driver's (first) one or
+    the one the over-correction provokes on the opposite side."""
+    a, f = EXAMPLE
+    side = driver_side(d.sims[(2, False)])
+    out = []
+    if 2 in d.sides and 1 in d.sides:
+        drv, opp = ("peak_pos", "peak_neg") if side > 0 else ("peak_neg", "peak_pos")
+        s1, s2 = d.sides[1], d.sides[2]
+        t1 = first_below(s1["preview_s"], np.maximum(s1["peak_pos"], s1["peak_neg"]))
+        t2d = first_below(s2["preview_s"], s2[drv])
+        t2o = first_below(s2["preview_s"], s2[opp])
+        out.append(
+            f"In the ({a:g}°, {f:g} Hz) case (Fig. 11) correction #2 keeps the driver's side below "
+            f"0.98 from a preview of {fmt(t2d)} s, against {fmt(t1)} s for correction #1: the harder "
+            f"correction does catch the first lift sooner, as the paper argues. But the "
+            f"over-correction to +{abs(a):g}° then lifts the opposite wheels unless the second "
+            f"correction (28b) is triggered early enough, and that needs {fmt(t2o)} s of preview. "
+            f"The paper requires both sides to stay within the thresholds (section 4.2), so the min "
+            f"preview of #2 is the larger of the two.")
+    ds_ = driver_side_gain(d)
+    if ds_ is not None and ds_[0].size:
+        dd, dboth = ds_
+        lo_, hi_ = sorted((float(dboth.mean()), float(dd.mean())))
+        where = ("lies between the two readings" if lo_ <= 0.1 <= hi_ else
+                 "matches neither reading")
+        out.append(
+            f"Over {dd.size} cells below {SKID_HZ} Hz (every other amplitude and frequency), judging "
+            f"#2 on the driver's side only gives {dd.mean():+.3f} s less than #1 on average; judged "
+            f"on both sides, as the procedure says, {dboth.mean():+.3f} s. The paper's ≈ 0.1 s "
+            f"{where}. What our #2 pays for is the opposite-side lift after the over-correction: "
+            f"the second correction (28b) starts only when the previewed yZMP crosses the threshold "
+            f"on that side, and from there it needs as much preview as a first correction would.")
+    return out
+
+
+def bank_text(d: Data) -> str:
+    g = d.grids
+    parts = []
+    for bank in (0, 4):
+        gb = g[f"grid1_bank{bank}"]
+        dp = (g["grid1"].peak_uncorrected - gb.peak_uncorrected)
+        rel = dp / g["grid1"].peak_uncorrected
+        parts.append(f"{bank}°: {np.nanmean(dp):+.3f} ({100 * np.nanmean(rel):+.1f} %)")
+    t8, _ = g["grid1"].at(-4.0, 0.55)
+    t0, _ = g["grid1_bank0"].at(-4.0, 0.55)
+    far = np.abs(g["grid1"].amplitudes) >= 8
+    dfar = np.abs(g["grid1"].preview[far] - g["grid1_bank0"].preview[far])
+    edges = []
+    for key, bank in (("grid1", 8), ("grid1_bank4", 4), ("grid1_bank0", 0)):
+        gb = g[key]
+        nr_rows = [abs(a) for a, row in zip(gb.amplitudes, gb.status) if np.any(row == "no_rollover")]
+        edges.append(f"{bank}°: {max(nr_rows):g}°" if nr_rows else f"{bank}°: none")
+    return ("With the zero initial state the bank changes the uncorrected peak |yZMP| very little: "
+            "8° against " + ", against ".join(parts) + " on average (normalised). The min preview "
+            "moves most near the no-rollover edge, where the peak barely exceeds 1 (e.g. (−4°, "
+            f"0.55 Hz): {fmt(t8)} s at 8°, {fmt(t0)} s at 0°); for amplitudes of 8° and more it "
+            f"moves by at most {fmt(float(np.nanmax(dfar)))} s between 8° and 0°. The paper's 0.06 s "
+            "average decrease and its 0.55 s upper end at 0° and 4° need a much stronger bank "
+            "effect than our model (or its `--initial trim` variant) has. Largest amplitude with a "
+            "no-rollover cell: " + ", ".join(edges) + ".")
+
+
+def render(d: Data, figs: dict[str, str]) -> str:
+    R = rows(d)
+    out = ["# zmp against the paper, section 4", "",
+           "Generated by `make paper` (tools/zmptools/paper.py, report.py) from the `zmp` CLI; "
+           "raw CSV and the commands in `data/`. Linear 3-DOF roll model, exact ZOH at 1 ms, "
+           f"U = 26.8 m/s, bank 8°, zero initial state unless said. Grid: amplitudes {AMPLITUDES} deg, "
+           f"frequencies {FREQUENCIES} Hz. A min preview is the first preview on the 0.01 s lattice "
+           "whose corrected peak |current yZMP| is below 0.98.", "",
+           "## Our numbers beside the paper's", "",
+           "| # | What | Paper | Ours | Criterion | Agrees? | Notes |",
+           "|---|---|---|---|---|---|---|"]
+    for k, r in enumerate(R, start=1):
+        out.append(f"| {k} | {r.item} | {r.paper} | {r.ours} | {r.criterion} | {yesno(r.agrees)} | {r.note} |")
+    judged = [r for r in R if r.agrees is not None]
+    out += ["", f"**{sum(r.agrees for r in judged)} of {len(judged)} judged rows agree.**", ""]
+    disagree = [r for r in judged if not r.agrees]
+    if disagree:
+        out += ["Rows that do not agree:", ""]
+        out += [f"- {r.item}: paper {r.paper}, ours {r.ours}." for r in disagree]
+        out.append("")
+    out += ["## Correction #2 against #1", ""]
+    for para in second_correction_text(d):
+        out += [para, ""]
+    out += ["## Bank angle", ""] + [bank_text(d), ""]
+    out += ["## Inputs that differ from the paper's printed tables", "",
+            "- `vehicles/gmc2500-1989.ini` swaps a and b of Table 2 (a = 1.459 m, b = 1.895 m): with the "
+            "printed values the truck oversteers near its critical speed at 26.8 m/s and the Fig. 5 "
+            "case needs about 0.6 s (see the file's comment).",
+            "- Variations #2 and #3 (`-v2`, `-v3`) keep the roll-centre height of the original truck "
+            "(h − h_sr = 0.453 m): Table 3's h_sr (1.06 m, 0.75 m) exceed h.",
+            "- Fig. 12(b) here is the run with no correction at all; the paper's 12(b) keeps the "
+            "over-correction and omits only the second correction (28b), which the CLI cannot select.",
+            ""]
+    out += ["## Sweep wall times", "",
+            "Each grid run of `zmp sweep` as seen from Python (process start, preview tables and the "
+            "search) and as the CLI counts its own search, on this 2-core machine shared with other "
+            "jobs (so these are upper bounds). Goal of issue 3: the full #1 grid in under 2 s.", "",
+            "| Run | Cells | Wall (s) | Search (s) | Threads | Cells/s (search) | Command |",
+            "|---|---|---|---|---|---|---|"]
+    rest = 0.0
+    for name, t in d.timings.items():
+        if name not in d.grids:
+            rest += t["seconds"]
+            continue
+        cells = t.get("cells", d.grids[name].cells)
+        srch = t.get("search_s")
+        cps = f"{cells / srch:.0f}" if srch else ""
+        out.append(f"| {name} | {cells} | {t['seconds']:.2f} | {fmt(srch) if srch else '—'} | "
+                   f"{t.get('threads', '—')} | {cps} | `{t['command']}` |")
+    total = sum(t["seconds"] for t in d.timings.values())
+    out += ["", f"All other runs (single cells, peaks, sims, Bode, speed and SSF sweeps, the driver-side "
+            f"diagnostic) {rest:.1f} s; total CLI wall time {total:.1f} s.", "", "## Figures", ""]
+    captions = {
+        "peaks1": "Fig. 5 — peak current yZMP against preview, correction #1, (−8.5°, 0.55 Hz)",
+        "sim1": "Fig. 6 — yZMP now and previewed, (a) with and (b) without correction #1",
+        "lines1": "Fig. 7 — min preview against frequency, correction #1",
+        "contour1": "Fig. 8 — min preview contours, correction #1",
+        "bode": "Fig. 9 — Bode plot, steering to current and previewed yZMP (T = 0.33 s)",
+        "peaks2": "Fig. 11 — peak current yZMP against preview, correction #2",
+        "sim2": "Fig. 12 — yZMP (a) with and (b) without correction #2",
+        "lines2": "Fig. 13 — min preview against frequency, correction #2",
+        "contour2": "Fig. 14 — min preview contours, correction #2",
+        "speed": "Fig. 15 — min preview against speed, with and without tire lag",
+        "cg": "Fig. 16 — min preview contours, lowered CG variants",
+        "ssf": "Fig. 17 — min preview against SSF",
+        "bank": "Fig. 18 — min preview contours at bank 0° and 4°",
+        "trim": "Fig. 8 grid with the zero and the trim initial state",
+        "lag": "Fig. 7 with tire lag",
+    }
+    for key, fname in figs.items():
+        out += [f"### {captions.get(key, key)}", "", f"![{captions.get(key, key)}]({fname})", ""]
+    return "\n".join(out)

@@ -57,7 +57,16 @@ all: $(BUILD_TARGETS)
 deps:
 	bash tools/deps.sh
 
-check: $(CHECK_TARGETS)
+# make check installs what the tests need first (skip with ZMP_NO_DEPS=1),
+# then runs every suite.
+check:
+ifneq ($(ZMP_NO_DEPS),1)
+	@$(MAKE) --no-print-directory deps
+endif
+	@$(MAKE) --no-print-directory check-run
+
+.PHONY: check-run
+check-run: $(CHECK_TARGETS)
 	@echo "make check: all suites passed"
 
 bench: $(BENCH_TARGETS)

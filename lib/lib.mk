@@ -30,3 +30,19 @@ install-lib: $(LIBZMP_A) $(LIBZMP_SO) $(O)/lib/pkgconfig/zmp.pc
 	install -m 644 lib/zmp.h lib/zmp_analysis.h $(DESTDIR)$(PREFIX)/include/zmp/
 	install -m 644 $(O)/lib/pkgconfig/zmp.pc $(DESTDIR)$(PREFIX)/lib/pkgconfig/
 	install -m 644 vehicles/*.ini $(DESTDIR)$(PREFIX)/share/zmp/vehicles/
+
+# libFuzzer target for the vehicle-file parser (clang), part of `make fuzz`.
+FUZZ_SECONDS ?= 60
+LIB_FUZZ := build/fuzz/fuzz_vehicle
+$(LIB_FUZZ): tests/fuzz/fuzz_vehicle.c $(LIB_SRC) lib/*.h
+	@mkdir -p $(@D)
+	clang -std=c11 -g -O1 -fsanitize=address,undefined,fuzzer -Ilib -o $@ \
+	    tests/fuzz/fuzz_vehicle.c $(LIB_SRC) $(INIH_LIBS) -lm
+
+.PHONY: fuzz fuzz-vehicle
+fuzz: fuzz-vehicle
+fuzz-vehicle: $(LIB_FUZZ)
+	@mkdir -p build/fuzz/corpus_vehicle
+	@rc=0; $(LIB_FUZZ) -max_total_time=$(FUZZ_SECONDS) -max_len=4096 -print_final_stats=1 \
+	    build/fuzz/corpus_vehicle tests/fuzz/corpus_vehicle > build/fuzz/vehicle.log 2>&1 || rc=$$?; \
+	    tail -8 build/fuzz/vehicle.log; exit $$rc

@@ -33,6 +33,7 @@ feeds it, and reads it out in the linear roll model's terms:
 """
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 
@@ -76,7 +77,7 @@ def load_centre(fz, p) -> float:
 class SteerStats:
     steps: int = 0
     clipped: int = 0             # steps whose rate hit v_min or v_max
-    max_rate_asked: float = 0.0  # rad/s, largest |rate| the trajectory wanted
+    max_rate_asked: float = 0.0  # rad/s, largest |rate| of the target trajectory
     max_error: float = 0.0       # rad, largest |target - actual| after a step
 
     def as_dict(self) -> dict:
@@ -85,6 +86,15 @@ class SteerStats:
 
 
 _settled: dict = {}
+_unlimited_sets: dict = {}
+
+
+def _unlimited(p):
+    if id(p) not in _unlimited_sets:
+        q = copy.deepcopy(p)
+        q.steering.v_max, q.steering.v_min = 1e3, -1e3
+        _unlimited_sets[id(p)] = (p, q)   # keep p alive: the key is its id
+    return _unlimited_sets[id(p)][1]
 
 
 class MultibodyVehicle:
@@ -98,11 +108,16 @@ class MultibodyVehicle:
     def __init__(self, p=None, speed: float = 26.8, dt: float = 2e-3,
                  bank: float = 0.0, rate_limit: bool = True, vehicle_id: int = 3):
         self.p = p if p is not None else bridge.load_params(vehicle_id)
+        if not rate_limit:
+            # vehicle_dynamics_mb clips the rate itself (steering_constraints):
+            # lifting the limit means widening it in a copy of the set.
+            self.p = _unlimited(self.p)
         self.speed, self.dt, self.bank = speed, dt, bank
         self.rate_limit = rate_limit
         self.h_sr = self.p.h_s - 0.5 * (self.p.h_raf + self.p.h_rar)
         self.half_track = 0.5 * bridge.mean_track(self.p)
         self.stats = SteerStats()
+        self._last_target = None
         self.t = 0.0
         key = (id(self.p), speed, dt)
         if key not in _settled:
@@ -154,7 +169,9 @@ class MultibodyVehicle:
             rate = min(max(want, st.v_min), st.v_max)
         s = self.stats
         s.steps += 1
-        s.max_rate_asked = max(s.max_rate_asked, abs(want))
+        last = self._last_target if self._last_target is not None else self.x[S_DELTA]
+        s.max_rate_asked = max(s.max_rate_asked, abs(steer_target - last) / self.dt)
+        self._last_target = steer_target
         if abs(rate - want) > 1e-6:      # not rounding at exactly the limit
             s.clipped += 1
         self._rk4(rate)

@@ -343,6 +343,13 @@ def compare(v, runner: MbRunner, m: Maneuver, with_preview=True, lin_search=None
     return row
 
 
+def write_csv(rows, f):
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    w = csv.DictWriter(f, fieldnames=keys)
+    w.writeheader()
+    w.writerows(rows)
+
+
 def fmt(x, spec=".3f"):
     return "-" if isinstance(x, float) and (math.isnan(x) or x < 0) else format(x, spec)
 
@@ -388,7 +395,8 @@ def draw_contours(amps, freqs, lin, mbg, path, title_extra=""):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axs = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
+    fig, axs = plt.subplots(1, 3, figsize=(15, 4.6), sharey=True,
+                            gridspec_kw={"wspace": 0.08})
     vals = np.concatenate([lin[np.isfinite(lin)], mbg[np.isfinite(mbg)]])
     vmax = max(0.05, float(vals.max())) if vals.size else 1.0
     levels = np.linspace(0.0, vmax, 11)
@@ -399,14 +407,23 @@ def draw_contours(amps, freqs, lin, mbg, path, title_extra=""):
         ax.contour(F, A, np.ma.masked_invalid(data), levels=levels, colors="k",
                    linewidths=0.4)
         nr = ~np.isfinite(data)
-        ax.scatter(F[nr], A[nr], marker="x", color="0.4", s=14, label="no lift / not found")
+        if nr.any():
+            ax.scatter(F[nr], A[nr], marker="x", color="0.4", s=14, label="no lift / not found")
+            ax.legend(loc="lower right", fontsize=8)
         ax.set_title(name)
         ax.set_xlabel("steering frequency (Hz)")
-        ax.legend(loc="lower right", fontsize=8)
+    fig.colorbar(cs, ax=axs[:2], label="minimum preview (s), correction #1", pad=0.01)
+    diff = mbg - lin
+    lim = max(0.02, float(np.nanmax(np.abs(diff)))) if np.isfinite(diff).any() else 0.1
+    cd = axs[2].contourf(F, A, np.ma.masked_invalid(diff), levels=np.linspace(-lim, lim, 13),
+                         cmap="RdBu_r")
+    axs[2].contour(F, A, np.ma.masked_invalid(diff), levels=[0.0], colors="k", linewidths=1.0)
+    axs[2].set_title("(b) - (a): > 0 where the linear model asks too little")
+    axs[2].set_xlabel("steering frequency (Hz)")
+    fig.colorbar(cd, ax=axs[2], label="preview difference (s)", pad=0.01)
     axs[0].set_ylabel("steering amplitude, road wheel (deg)")
-    fig.colorbar(cs, ax=axs, label="minimum preview (s), correction #1")
     fig.suptitle("VW Vanagon, %.1f m/s, bank 0%s" % (SPEED, title_extra))
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
 
 
@@ -465,6 +482,7 @@ def main(argv=None) -> int:
     t = sub.add_parser("table", help="lift times, yZMP at lift, minimum previews")
     t.add_argument("--format", choices=("text", "csv", "json"), default="text")
     t.add_argument("-o", "--output", default="-")
+    t.add_argument("--csv", default=None, help="also write the rows as CSV to this file")
     t.add_argument("--no-preview", action="store_true", help="skip the minimum-preview searches")
     c = sub.add_parser("contour", help="minimum preview over amplitude x frequency, both models")
     c.add_argument("--amplitudes", default="2:8:4", help="deg: a,b,c or start:stop:count")
@@ -497,15 +515,14 @@ def main(argv=None) -> int:
                   "clip = multibody steps at the steering-rate limit" %
                   (el, 100 * mb.LIFT_FRACTION), file=f)
         elif args.format == "csv":
-            keys = list(rows[0].keys())
-            keys += [k for r in rows for k in r if k not in keys]
-            w = csv.DictWriter(f, fieldnames=list(dict.fromkeys(keys)))
-            w.writeheader()
-            w.writerows(rows)
+            write_csv(rows, f)
         else:
             json.dump({"rows": rows, "seconds": el}, f, indent=1)
         if f is not sys.stdout:
             f.close()
+        if args.csv:
+            with open(args.csv, "w", newline="") as g:
+                write_csv(rows, g)
         return 0
 
     if args.cmd == "contour":

@@ -1,0 +1,163 @@
+"""The linear roll model (libzmp) against CommonRoad's multibody model.
+
+Tolerances are the measured agreement plus margin; docs/validation.md gives
+the measurements and why the margins are what they are.  Runtime ~15 s.
+"""
+import math
+
+import pytest
+
+pytest.importorskip("vehiclemodels")
+
+from zmptools import bridge, lib as z, mb, validate  # noqa: E402
+
+from conftest import ROOT  # noqa: E402
+
+VANAGON = ROOT / "vehicles" / "vw-vanagon.ini"
+
+# Manoeuvres on which both models lift a wheel (bank 0, 26.8 m/s).
+LIFT_SET = [
+    validate.Maneuver("evasive", 2.0, 0.6),
+    validate.Maneuver("evasive", 3.0, 0.3),
+    validate.Maneuver("evasive", 3.0, 1.2),
+    validate.Maneuver("evasive", 4.0, 0.6),
+    validate.Maneuver("fishhook", 3.0, 0.7),
+    validate.Maneuver("sine-dwell", 3.0, 0.7),
+]
+# Multibody lift time minus linear lift time: measured +0.004 .. +0.146 s.
+LIFT_LAG_MAX = 0.20
+
+
+@pytest.fixture(scope="module")
+def vehicle():
+    return z.load_vehicle(VANAGON)
+
+
+@pytest.fixture(scope="module")
+def runner(vehicle):
+    return validate.MbRunner(vehicle)
+
+
+def test_vehicle_file_is_the_bridge_output():
+    p = bridge.load_params(3)
+    assert VANAGON.read_text() == bridge.to_ini(p, 3), "regenerate: python -m zmptools.bridge"
+
+
+def test_bridge_cornering_stiffness_is_magic_formula_slope_at_static_load(vehicle):
+    p = bridge.load_params(3)
+    import vehiclemodels.utils.tire_model as tm
+    ff, fr = bridge.static_axle_loads(p)
+    eps = 1e-6
+    for c, axle in ((vehicle.c_f, ff), (vehicle.c_r, fr)):
+        slope = 2 * tm.formula_lateral(eps, 0.0, axle / 2, p.tire)[0] / eps
+        assert c < 0
+        assert c == pytest.approx(slope, rel=1e-5)
+
+
+def test_static_loads_and_straight_running(runner):
+    veh = runner.vehicle()
+    p = runner.params
+    ff, fr = bridge.static_axle_loads(p)
+    fz = veh.fz_static
+    # Settled loads carry the weight (front/rear split as the bridge assumes
+    # to 1 %, the sides differ by the camber-offset limit cycle, see note).
+    assert sum(fz) == pytest.approx(ff + fr, rel=1e-3)
+    assert fz[0] + fz[1] == pytest.approx(ff, rel=0.01)
+    assert abs(veh.yzmp()) < 0.06
+
+
+def _steady(runner, vehicle, steer):
+    prof = z.make_profile(z.PROFILE_EVASIVE, steer, 0.5)
+    lin = validate.linear_run(vehicle, prof, duration=4.0)
+    r = runner.run(prof, duration=4.0, record=True)
+    k = len(r.t) - 1
+    return lin, r, k
+
+
+def test_state_map_and_steady_turn_agree(runner, vehicle):
+    """1 deg road-wheel steady turn (0.45 g): the bridge's cornering and roll
+    stiffness give the multibody yaw rate and roll angle to within 5 %."""
+    steer = math.radians(1.0)
+    prof = z.make_profile(z.PROFILE_EVASIVE, steer, 0.5)
+    cfg = z.sim_config(speed=validate.SPEED, bank=0.0, dt=validate.DT, profile=prof,
+                       strategy=z.STRATEGY_NONE, duration=4.0)
+    samples, _ = z.simulate(vehicle, cfg)
+    xl = samples[-1]["x"]
+    veh = runner.vehicle()
+    for s in samples[:-1]:
+        veh.step(z.profile_eval(prof, s["t"] + validate.DT))
+    xm = veh.linear_state()
+    for i in (z.X_R, z.X_PHI):
+        assert xm[i] == pytest.approx(xl[i], rel=0.05)
+    assert math.copysign(1, xm[z.X_V]) == math.copysign(1, xl[z.X_V])
+    # yZMP: same sign; the multibody load centre is smaller by about
+    # h_cg/h_sr (Eq. 2 uses h_sr for the whole mass): measured 0.93.
+    ratio = veh.yzmp() / samples[-1]["yzmp_now"]
+    assert 0.88 < ratio < 0.98
+
+
+@pytest.mark.parametrize("m", LIFT_SET, ids=lambda m: m.label)
+def test_lift_time_within_tolerance_and_linear_is_more_conservative(runner, vehicle, m):
+    row = validate.compare(vehicle, runner, m, with_preview=False)
+    assert row["lin_t_lift"] > 0 and row["mb_t_lift"] > 0
+    # The linear model predicts lift first (more conservative) ...
+    assert 0.0 <= row["dt_lift"] <= LIFT_LAG_MAX
+    # ... and at the multibody lift instant its yZMP is past the threshold
+    # while the multibody load centre is still inside it.
+    assert abs(row["lin_yzmp_at_mb_lift"]) >= 1.0 > abs(row["mb_yzmp_at_lift"])
+    assert row["steer_clipped_steps"] == 0
+
+
+def test_steering_rate_limit_is_reported(runner, vehicle):
+    # 8 deg at 1.2 Hz asks for A pi f = 0.53 rad/s; the set allows 0.4.
+    m = validate.Maneuver("evasive", 8.0, 1.2)
+    prof = m.profile(runner.params.steering.v_max)
+    r = runner.run(prof, stop_at_lift=True, record=False)
+    assert r.steer_stats["clipped"] > 0
+    assert r.steer_stats["max_rate_asked"] == pytest.approx(
+        math.radians(8.0) * math.pi * 1.2, rel=0.01)
+    free = validate.MbRunner(vehicle, rate_limit=False).run(prof, stop_at_lift=True,
+                                                            record=False)
+    assert free.steer_stats["clipped"] == 0
+    assert free.t_lift < r.t_lift
+
+
+def test_min_preview_low_frequency_linear_asks_more(runner, vehicle):
+    """Below ~1 Hz the linear analysis asks for more preview than the
+    multibody model needs (measured 0.31 vs 0.26 s at 3 deg 0.3 Hz)."""
+    ls = validate.LinearSearch(vehicle)
+    lin = ls.cell(math.radians(3.0), 0.3)
+    mbr = validate.mb_min_preview(runner, math.radians(3.0), 0.3,
+                                  runner.params.steering.v_max)
+    assert lin["status"] == mbr["status"] == "found"
+    assert mbr["min_preview"] < lin["min_preview"] <= mbr["min_preview"] + 0.10
+
+
+def test_min_preview_high_frequency_multibody_asks_more(runner, vehicle):
+    """At 1.2 Hz the order turns, as with CarSim in the paper (measured
+    0.12 linear vs 0.14 s multibody at 3 deg)."""
+    ls = validate.LinearSearch(vehicle)
+    lin = ls.cell(math.radians(3.0), 1.2)
+    mbr = validate.mb_min_preview(runner, math.radians(3.0), 1.2,
+                                  runner.params.steering.v_max)
+    assert lin["status"] == mbr["status"] == "found"
+    assert lin["min_preview"] < mbr["min_preview"] <= lin["min_preview"] + 0.10
+
+
+def test_min_preview_prevents_multibody_lift(runner, vehicle):
+    prof = validate.Maneuver("evasive", 3.0, 0.3).profile(0.4)
+    mbr = validate.mb_min_preview(runner, math.radians(3.0), 0.3, 0.4)
+    ok = runner.run(prof, z.STRATEGY_RETURN, mbr["min_preview"], record=False)
+    short = runner.run(prof, z.STRATEGY_RETURN, mbr["min_preview"] - 0.01, record=False)
+    assert ok.t_lift < 0 and ok.t_trigger > 0 and ok.min_load_fraction >= mb.LIFT_FRACTION
+    assert short.t_lift > 0
+
+
+def test_multibody_plant_interface():
+    plant = mb.MultibodyPlant(None, speed=26.8, dt=0.01)
+    out = plant.step(math.radians(1.0))
+    assert set(out) >= {"state", "yaw_rate", "roll_rate", "lat_accel", "roll", "yzmp_now"}
+    assert len(plant.x) == 6
+    r, p, ay = plant.imu(0.0)
+    assert r == out["yaw_rate"] and ay == out["lat_accel"]
+    assert math.isfinite(plant.yzmp_now(0.0))

@@ -8,3 +8,14 @@ BENCH_TARGETS += bench-lib
 .PHONY: bench-lib
 bench-lib: $(BENCH_LIB)
 	$(BENCH_LIB) vehicles/gmc2500-1989.ini
+
+# make accuracy: expm / Van Loan error over the whole (U, T) range of issue 2
+# against a 50-digit reference (slow: the reference is pure Python).
+DUMP_PREVIEW := $(O)/tests/data/dump_preview
+$(DUMP_PREVIEW): $(O)/obj/tests/data/dump_preview.o $(LIBZMP_A)
+	@mkdir -p $(@D)
+	$(CC) $(ALL_LDFLAGS) -o $@ $< $(LIBZMP_A) $(LIB_LIBS)
+.PHONY: accuracy
+accuracy: $(DUMP_PREVIEW)
+	$(DUMP_PREVIEW) vehicles/gmc2500-1989.ini > $(O)/tests/data/preview_dump.txt
+	$(PYTHON) tests/data/expm_accuracy.py $(O)/tests/data/preview_dump.txt

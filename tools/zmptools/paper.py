@@ -365,9 +365,10 @@ STYLE = {
 def _skid(ax, label: bool = True, bottom: bool = False):
     ax.axvline(SKID_HZ, color="k", ls="--", lw=1.1, zorder=4)
     if label:
-        ax.text(SKID_HZ, 0.02 if bottom else 0.98, " Tire skid\n threshold",
-                transform=ax.get_xaxis_transform(), va="bottom" if bottom else "top",
-                ha="left", fontsize=7, zorder=5)
+        ax.text(SKID_HZ, 0.02 if bottom else 0.98, "Tire skid \nthreshold " if bottom else
+                " Tire skid\n threshold", transform=ax.get_xaxis_transform(),
+                va="bottom" if bottom else "top", ha="right" if bottom else "left",
+                fontsize=7, zorder=5)
 
 
 def driver_side(uncorrected: dict) -> int:
@@ -519,8 +520,7 @@ def draw_contour(ax, g: Grid, levels: np.ndarray):
     if npv.any():
         ia, jf = np.nonzero(npv)
         ax.plot(g.frequencies[jf], g.amplitudes[ia], "x", color="C3", ms=4, mew=1.2, zorder=6,
-                clip_on=False, label=f"not preventable ({npv.sum()})")
-        ax.legend(loc="upper right", framealpha=0.9).set_zorder(7)
+                clip_on=False)
     _skid(ax, bottom=True)
     ax.set(xlabel="steering frequency (Hz)", ylabel="steering amplitude (deg)")
     ax.set_xlim(g.frequencies[0], g.frequencies[-1])
@@ -538,7 +538,8 @@ def fig_contours(panels: list[tuple[Grid, str]], title: str, path: Path) -> None
     cs = None
     for ax, (g, sub) in zip(axes[0], panels):
         cs = draw_contour(ax, g, levels) or cs
-        ax.set_title(sub)
+        n_np = g.count("not_preventable")
+        ax.set_title(sub + (f"  (red ×: {n_np} not preventable)" if n_np else ""))
     for ax in axes[0][1:]:
         ax.set_ylabel("")
     if cs is not None:
@@ -572,9 +573,15 @@ def fig_bode(cols: dict, preview: float, path: Path) -> None:
 def fig_speed(nolag: dict, lag: dict, path: Path) -> None:
     """Fig. 15: min preview against speed, with and without tire lag."""
     fig, ax = plt.subplots(figsize=(5.2, 3.4))
-    for cols, label, style in ((nolag, "roll model", "o-"), (lag, "roll model with tire lag", "s--")):
+    for k, (cols, label, style) in enumerate(((nolag, "roll model", "o-"),
+                                              (lag, "roll model with tire lag", "s--"))):
         ok = cols["status"] == "found"
         ax.plot(cols["speed_mps"][ok], cols["min_preview_s"][ok], style, ms=3.5, label=label)
+        bad = cols["status"] == "not_preventable"
+        if bad.any():
+            ax.plot(cols["speed_mps"][bad], np.full(bad.sum(), 0.98), "x", color=f"C{k}", ms=6,
+                    mew=1.5, transform=ax.get_xaxis_transform(), clip_on=False,
+                    label=f"{label}: not preventable")
     ax.axvline(16, color="0.5", ls=":", lw=0.9)
     a, f = SPEED_CASE
     ax.set(xlabel="longitudinal speed U (m/s)", ylabel="minimum preview time (s)",
@@ -602,7 +609,8 @@ def fig_ssf(ssf: dict, path: Path) -> None:
                             fontsize=7)
     ax.set(xlabel="static stability factor SSF = $T_r/2h$", ylabel="minimum preview time (s)",
            title="Fig. 17: preview against SSF (corrective steering #1)")
-    ax.set_ylim(bottom=0)
+    ax.set_ylim(0, 1.2 * ax.get_ylim()[1])
+    ax.set_xlim(ax.get_xlim()[0], ax.get_xlim()[1] + 0.08)
     ax.legend()
     fig.savefig(path)
     plt.close(fig)

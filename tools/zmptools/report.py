@@ -93,11 +93,11 @@ def near(x: float, ref: float, tol: float = TOL) -> bool:
     return math.isfinite(x) and abs(x - ref) <= tol + 1e-9
 
 
-def stats(d: np.ndarray) -> str:
+def stats(d: np.ndarray, unit: str = "cells") -> str:
     if d.size == 0:
-        return "no common cells"
+        return f"no common {unit}"
     return (f"mean {d.mean():+.3f}, median {np.median(d):+.2f}, "
-            f"range {d.min():+.2f}…{d.max():+.2f} s over {d.size} cells")
+            f"range {d.min():+.2f}…{d.max():+.2f} s over {d.size} {unit}")
 
 
 def driver_side_gain(d: Data):
@@ -155,10 +155,14 @@ def rows(d: Data) -> list[Row]:
                  round(lo, 1) == 0.1 and round(hi, 1) == 0.7, "both ends rounded to 0.1 s, as stated",
                  f"{g['grid1'].count('found')} found, {g['grid1'].count('no_rollover')} no rollover, "
                  f"{g['grid1'].count('not_preventable')} not preventable of {g['grid1'].cells} cells"))
-    for along, claim in (("frequency", "falls as frequency rises"), ("amplitude", "rises with the steering magnitude")):
-        n, ok, strict = trend(g["grid1"], along)
+    for m, along, claim in ((1, "frequency", "falls as frequency rises"),
+                            (1, "amplitude", "rises with the steering magnitude"),
+                            (2, "frequency", "falls as frequency rises"),
+                            (2, "amplitude", "rises with the steering magnitude")):
+        n, ok, strict = trend(g[f"grid{m}"], along)
         share = ok / n if n else math.nan
-        R.append(Row(f"Trend, #1: preview {claim}", "yes (Figs. 7, 8)",
+        R.append(Row(f"Trend, #{m}: preview {claim}",
+                     "yes (Figs. 7, 8)" if m == 1 else "same trends as #1 (Figs. 13, 14)",
                      f"{ok}/{n} adjacent pairs ({100 * share:.1f} %) do not go against it; "
                      f"{strict} strictly follow it",
                      n > 0 and share >= TREND_MIN, f"≥ {100 * TREND_MIN:.0f} % of pairs"))
@@ -191,14 +195,17 @@ def rows(d: Data) -> list[Row]:
     R.append(Row("Largest min preview with tire lag (both corrections)", "0.67 s (0.66 s without)",
                  f"{fmt(lag_max)} s ({fmt(max(grid_max(g['grid1'])[0], grid_max(g['grid2'])[0]))} s without)",
                  near(lag_max, 0.67), "±0.03 s"))
+    odd = [f"{u:g} m/s {'with' if key == 'lag' else 'without'} lag: {st}"
+           for key in ("nolag", "lag") for u, st in zip(d.speed[key]["speed_mps"], d.speed[key]["status"])
+           if st != "found"]
     ds = speed_delta(d, below=True)
     R.append(Row(f"Tire lag adds below 16 m/s ({SPEED_CASE[0]:g}°, {SPEED_CASE[1]:g} Hz)", "≈ 0.04 s",
                  f"{ds.mean():+.3f} s" if ds.size else "no data", bool(ds.size) and near(float(ds.mean()), 0.04),
-                 "mean ±0.03 s", stats(ds)))
+                 "mean ±0.03 s", stats(ds, "speeds") + ("; not found: " + ", ".join(odd) if odd else "")))
     ds = speed_delta(d, below=False)
     R.append(Row("Tire lag adds at 16 m/s and above", "0.01–0.02 s",
                  f"{ds.mean():+.3f} s" if ds.size else "no data",
-                 bool(ds.size) and 0.005 <= float(ds.mean()) <= 0.025, "mean in 0.005–0.025 s", stats(ds)))
+                 bool(ds.size) and 0.005 <= float(ds.mean()) <= 0.025, "mean in 0.005–0.025 s", stats(ds, "speeds")))
 
     for bank, paper_lo, paper_hi in ((0, 0.07, 0.55), (4, 0.10, 0.55)):
         gb = g[f"grid1_bank{bank}"]

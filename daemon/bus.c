@@ -223,15 +223,15 @@ zmpd_parse zmpd_log_parse_line(const char *line, size_t len, zmpd_frame *f,
     if (*p++ != '(')
         return ZMPD_PARSE_ERROR;
 
-    /* Seconds: at most 12 digits keeps the ns product far from overflow. */
+    /* Seconds: the time in ns must fit an int64_t (until the year 2262). */
     int64_t sec = 0;
     int nd = 0;
     while (p < end && *p >= '0' && *p <= '9') {
-        if (++nd > 12)
+        if (++nd > 10)
             return ZMPD_PARSE_ERROR;
         sec = sec * 10 + (*p++ - '0');
     }
-    if (nd == 0 || p == end || *p++ != '.')
+    if (nd == 0 || sec > INT64_MAX / 1000000000 - 1 || p == end || *p++ != '.')
         return ZMPD_PARSE_ERROR;
     int64_t frac = 0;
     nd = 0;
@@ -249,8 +249,9 @@ zmpd_parse zmpd_log_parse_line(const char *line, size_t len, zmpd_frame *f,
         return ZMPD_PARSE_ERROR;
     while (p < end && (*p == ' ' || *p == '\t'))
         p++;
+    /* Interface names are printable: no NUL, no control characters. */
     const char *ifs = p;
-    while (p < end && *p != ' ' && *p != '\t' && *p != '\n' && *p != '\r')
+    while (p < end && *p > ' ' && *p < 0x7f)
         p++;
     size_t iflen = (size_t)(p - ifs);
     if (iflen == 0 || iflen >= ZMPD_IFNAME_MAX)

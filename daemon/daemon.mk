@@ -129,7 +129,7 @@ daemon-vectors:
 FUZZ_SECONDS ?= 60
 FUZZ_CC ?= clang
 FUZZ_DIR := build/fuzz
-FUZZ_FLAGS := -std=c11 -g -O1 -fsanitize=address,undefined,fuzzer -Ilib -Idaemon -I$(FUZZ_DIR)/gen
+FUZZ_FLAGS := -std=c11 -g -O1 -fsanitize=address,undefined,fuzzer -fno-sanitize-recover=undefined -Ilib -Idaemon -I$(FUZZ_DIR)/gen
 FUZZ_TARGETS := fuzz_logline fuzz_frame
 
 $(FUZZ_DIR)/gen/zmp_dbc.c: $(DBC)
@@ -146,8 +146,11 @@ fuzz: $(addprefix $(FUZZ_DIR)/,$(FUZZ_TARGETS))
 	@set -e; for t in $(FUZZ_TARGETS); do \
 	    mkdir -p $(FUZZ_DIR)/corpus/$$t; \
 	    echo "== $$t for $(FUZZ_SECONDS) s"; \
-	    $(FUZZ_DIR)/$$t -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 \
-	        $(FUZZ_DIR)/corpus/$$t tests/fuzz/corpus/$$t 2>&1 | tail -n 12; \
+	    rc=0; $(FUZZ_DIR)/$$t -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 \
+	        -artifact_prefix=$(FUZZ_DIR)/$$t- $(FUZZ_DIR)/corpus/$$t tests/fuzz/corpus/$$t \
+	        > $(FUZZ_DIR)/$$t.out 2>&1 || rc=$$?; \
+	    grep -E '^(Done|stat::number_of_executed_units|stat::peak_rss_mb)' $(FUZZ_DIR)/$$t.out || true; \
+	    if [ $$rc -ne 0 ]; then tail -n 40 $(FUZZ_DIR)/$$t.out; exit $$rc; fi; \
 	done
 
 # ---- benchmark ---------------------------------------------------------------

@@ -262,7 +262,8 @@ static void test_log_parse(void **state)
         "(1.0) can0 12#00", "(1.0) can0 123#001122334455667788", "(1.0) can0 123#00 x",
         "(.5) can0 123#00", "(1.) can0 123#00", "(1.0) can0 123", "(1.0) 123#00",
         "(1.0) averyveryverylongname 123#00", "(1234567890123.0) can0 123#00",
-        "(1.0123456789) can0 123#00", "(1.0) can0 123#G0",
+        "(1.0123456789) can0 123#00", "(1.0) can0 123#G0", "(1.0) ca\x01n0 123#00",
+        "(9223372036.0) can0 123#00", "(99999999999.0) can0 123#00",
     };
     for (size_t i = 0; i < N(bad); i++)
         if (zmpd_log_parse_line(bad[i], strlen(bad[i]), &f, NULL) != ZMPD_PARSE_ERROR)

@@ -1,0 +1,59 @@
+/*
+ * fuzz_frame.c - libFuzzer target: the frame decoder and supervision on
+ * arbitrary frames.  Accepted frames carry finite values inside the DBC
+ * ranges and a good CRC; nothing else is ever accepted.
+ */
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include "frames.h"
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+
+static const double lim[ZMPD_IN_COUNT][3][2] = {
+    { { -0.8, 0.8 } }, { { 0.0, 80.0 } },
+    { { -3.0, 3.0 }, { -3.0, 3.0 }, { -30.0, 30.0 } },
+    { { -0.5, 0.5 } }, { { -0.5, 0.5 } },
+};
+static const int nsig[ZMPD_IN_COUNT] = { 1, 1, 3, 1, 1 };
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    static zmpd_supervisor sup;
+    static int init;
+    if (!init) {
+        zmpd_supervisor_init(&sup, 3);
+        init = 1;
+    }
+    /* Each 14-byte record: id (2), len, flags, time step (2), data (8). */
+    int64_t t = 0;
+    for (size_t off = 0; off + 14 <= size; off += 14) {
+        const uint8_t *r = data + off;
+        zmpd_frame f;
+        memset(&f, 0, sizeof f);
+        f.id = (uint32_t)(r[0] | (r[1] << 8)) & 0x7ffu;
+        if (r[3] & 0x80)
+            f.id = 0x100u + (r[0] % 5u);   /* mostly our inputs */
+        f.len = r[2] % 16u;
+        f.flags = r[3] & 0x07u;
+        t += (int64_t)(r[4] | (r[5] << 8)) * 1000;
+        f.t_ns = t;
+        memcpy(f.data, r + 6, 8);
+        zmpd_decoded d;
+        zmpd_verdict v = zmpd_frame_decode(&f, &d);
+        if (v == ZMPD_V_OK) {
+            if (f.len != 8 || !zmpd_e2e_crc_ok(f.id, f.data) || f.flags)
+                abort();
+            if ((unsigned)d.input >= ZMPD_IN_COUNT || zmpd_input_id(d.input) != f.id)
+                abort();
+            for (int i = 0; i < nsig[d.input]; i++)
+                if (!isfinite(d.v[i]) || d.v[i] < lim[d.input][i][0] - 1e-9 ||
+                    d.v[i] > lim[d.input][i][1] + 1e-9)
+                    abort();
+            (void)zmpd_supervise_frame(&sup, &d, t);
+        }
+        (void)zmpd_supervise_tick(&sup, t);
+    }
+    return 0;
+}

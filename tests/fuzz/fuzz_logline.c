@@ -1,0 +1,57 @@
+/*
+ * fuzz_logline.c - libFuzzer target: the candump -L line parser, and the
+ * log source that splits a stream into lines, on arbitrary bytes.  A
+ * parsed frame must format back to a line that parses to the same frame.
+ */
+#define _GNU_SOURCE
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+#include "bus.h"
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    zmpd_frame f, g;
+    char ifname[ZMPD_IFNAME_MAX];
+    /* The parser takes a length, not a string: hand it a copy with no
+     * terminator so ASan catches any read past the end. */
+    char *line = malloc(size ? size : 1);
+    memcpy(line, data, size);
+    if (zmpd_log_parse_line(line, size, &f, ifname) == ZMPD_PARSE_FRAME) {
+        if (strlen(ifname) == 0 || strlen(ifname) >= ZMPD_IFNAME_MAX)
+            abort();
+        if (f.len > 8)
+            abort();
+        char out[ZMPD_LOG_LINE_MAX];
+        size_t n = zmpd_log_format(&f, ifname, out);
+        if (n >= ZMPD_LOG_LINE_MAX)
+            abort();
+        if (zmpd_log_parse_line(out, n, &g, NULL) != ZMPD_PARSE_FRAME ||
+            g.id != f.id || g.flags != f.flags ||
+            (!(f.flags & ZMPD_FRAME_RTR) && (g.len != f.len || memcmp(g.data, f.data, f.len))) ||
+            g.t_ns != f.t_ns / 1000 * 1000)
+            abort();
+    }
+    free(line);
+
+    /* The same bytes as a whole log through the line splitter. */
+    int p[2];
+    if (size < 60000 && pipe(p) == 0) {
+        if (write(p[1], data, size) == (ssize_t)size) {
+            close(p[1]);
+            static zmpd_logsrc src;
+            zmpd_logsrc_init(&src, p[0]);
+            int guard = 0;
+            while (zmpd_logsrc_read(&src, &f) == 1 && guard++ < 100000)
+                if (f.len > 8)
+                    abort();
+        } else {
+            close(p[1]);
+        }
+        close(p[0]);
+    }
+    return 0;
+}

@@ -139,7 +139,7 @@ def test_ssf_from_info_and_ini(tmp_path):
 def test_cached_run_draws_every_figure_and_the_report(tmp_path):
     out = tmp_path / "paper"
     write_synthetic(out / "data")
-    assert paper.main(["--out", str(out), "--cached"]) == 0
+    assert paper.main(["--out", str(out), "--cached", "--dpi", "40"]) == 0
     text = (out / "REPORT.md").read_text()
     pngs = sorted(p.name for p in out.glob("*.png"))
     assert len(pngs) == 15

@@ -616,9 +616,10 @@ def fig_ssf(ssf: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def make_figures(d: Data, out: Path) -> dict[str, str]:
+def make_figures(d: Data, out: Path, dpi: int = 150) -> dict[str, str]:
     """Every figure into OUT; returns figure key -> file name."""
     plt.rcParams.update(STYLE)
+    plt.rcParams["figure.dpi"] = dpi
     figs = {}
 
     def save(key, fname, fn, *args):
@@ -668,6 +669,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--root", default=None, help="source tree holding vehicles/ (default: this tree)")
     p.add_argument("--jobs", type=int, default=None, help="--jobs for every sweep (default: all cores)")
     p.add_argument("--cached", action="store_true", help="reuse OUT/data/ instead of running zmp")
+    p.add_argument("--dpi", type=int, default=150, help="figure resolution (default %(default)s)")
     a = p.parse_args(argv)
     root = Path(a.root) if a.root else Path(__file__).resolve().parents[2]
     zmp = str(Path(a.zmp).resolve()) if a.zmp else str(root / "build" / "bin" / "zmp")
@@ -682,7 +684,7 @@ def main(argv: list[str] | None = None) -> int:
     except (CliError, ValueError, OSError) as e:
         print(f"zmptools.paper: {e}", file=sys.stderr)
         return 1
-    figs = make_figures(data, out)
+    figs = make_figures(data, out, a.dpi)
     from zmptools import report
     text = report.render(data, figs)
     (out / "REPORT.md").write_text(text)

@@ -300,13 +300,15 @@ def second_correction_text(d: Data) -> list[str]:
         lo_, hi_ = sorted((float(dboth.mean()), float(dd.mean())))
         where = ("lies between the two readings" if lo_ <= 0.1 <= hi_ else
                  "matches neither reading")
+        def less(x):
+            return f"{abs(x):.3f} s {'less' if x > 0 else 'more'}"
         out.append(
-            f"Over {dd.size} cells below {SKID_HZ} Hz (every other amplitude and frequency), judging "
-            f"#2 on the driver's side only gives {dd.mean():+.3f} s less than #1 on average; judged "
-            f"on both sides, as the procedure says, {dboth.mean():+.3f} s. The paper's ≈ 0.1 s "
+            f"Over {dd.size} cells below {SKID_HZ} Hz (every other amplitude and frequency), #2 "
+            f"judged on the driver's side only needs {less(dd.mean())} than #1 on average; judged on "
+            f"both sides, as the procedure says, {less(dboth.mean())}. The paper's ≈ 0.1 s less "
             f"{where}. What our #2 pays for is the opposite-side lift after the over-correction: "
             f"the second correction (28b) starts only when the previewed yZMP crosses the threshold "
-            f"on that side, and from there it needs as much preview as a first correction would.")
+            f"on that side, and the preview must be long enough for it to come in time.")
     return out
 
 
@@ -369,6 +371,8 @@ def render(d: Data, figs: dict[str, str]) -> str:
             "(h − h_sr = 0.453 m): Table 3's h_sr (1.06 m, 0.75 m) exceed h.",
             "- Fig. 12(b) here is the run with no correction at all; the paper's 12(b) keeps the "
             "over-correction and omits only the second correction (28b), which the CLI cannot select.",
+            "- The paper's CARSIM results (dotted lines of Fig. 7, panels 8(b) and 14(b)) are not part "
+            "of this report: every number here is the linear roll model's.",
             ""]
     out += ["## Sweep wall times", "",
             "Each grid run of `zmp sweep` as seen from Python (process start, preview tables and the "

@@ -161,3 +161,21 @@ def test_sim_summary_and_driver_side():
     x = np.array([0.0, 0.1, 0.2])
     assert report.first_below(x, np.array([1.2, 0.97, 0.5])) == 0.1
     assert math.isnan(report.first_below(x, np.array([1.2, 1.1, 1.0])))
+
+
+ROOT = Path(__file__).resolve().parents[2]
+ZMP = ROOT / "build" / "bin" / "zmp"
+
+
+@pytest.mark.skipif(not ZMP.exists(), reason="build/bin/zmp not built (run make)")
+def test_runner_against_the_real_cli(tmp_path):
+    r = paper.Runner(str(ZMP), tmp_path, cwd=ROOT)
+    cols = paper.read_csv(r.run("cell", paper.sweep_args(paper.VEHICLES["v1"], 1, "-8.5,-2", "0.55")))
+    g = paper.Grid.from_sweep(cols)
+    assert g.cells == 2 and g.at(-2, 0.55)[1] == "no_rollover"
+    assert r.timings["cell"]["cells"] == 2 and r.timings["cell"]["command"].startswith("build/bin/zmp sweep")
+    assert (tmp_path / "cell.csv").read_text().startswith(paper.SWEEP_COLS)
+    with pytest.raises(paper.CliError):
+        r.run("bad", ["sweep", "--vehicle=/nonexistent.ini", "--maneuver=1", "--amplitude=-8", "--frequency=0.5"])
+    again = paper.Runner(str(ZMP), tmp_path, cached=True)
+    assert again.run("cell", []) == (tmp_path / "cell.csv").read_text()

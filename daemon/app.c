@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <string.h>
 #include <sys/epoll.h>
+#include <sys/resource.h>
 #include <sys/signalfd.h>
 #include <sys/timerfd.h>
 #include <time.h>
@@ -312,8 +313,13 @@ int zmpd_replay(const zmpd_config *c, const char *in, const char *out,
     if (replay_src.bad_lines)
         zmpd_log(ZMPD_LOG_WARNING, "%s: %lu of %lu lines are not candump -L frames",
                  in, replay_src.bad_lines, replay_src.lineno);
-    if (stats)
+    if (stats) {
         zmpd_monitor_log_stats(&mon);
+        struct rusage ru;
+        if (getrusage(RUSAGE_SELF, &ru) == 0)
+            zmpd_log(ZMPD_LOG_NOTICE, "peak RSS %ld KiB, tables %zu bytes, gains %zu bytes",
+                     ru.ru_maxrss, model.table.bytes, model.gains.bytes);
+    }
     rc = 0;
     if (fflush(fp) != 0) {
         snprintf(err, errlen, "%s: %s", out ? out : "stdout", strerror(errno));

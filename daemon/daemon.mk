@@ -171,9 +171,10 @@ bench-zmpd: $(ZMPD) $(ZMPD_BENCH_LOG)
 .PHONY: install-zmpd
 install-zmpd: $(ZMPD)
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib/systemd/system \
-	    $(DESTDIR)$(PREFIX)/share/zmp $(DESTDIR)$(PREFIX)/share/zmp/vehicles
+	    $(DESTDIR)$(PREFIX)/share/zmp/vehicles $(DESTDIR)$(PREFIX)/share/doc/zmp
 	install -m 755 $(ZMPD) $(DESTDIR)$(PREFIX)/bin/zmpd
 	sed -e 's|@PREFIX@|$(PREFIX)|g' daemon/zmpd.service > $(DESTDIR)$(PREFIX)/lib/systemd/system/zmpd.service
 	install -m 644 daemon/zmpd.ini $(DESTDIR)$(PREFIX)/share/zmp/zmpd.ini.example
 	install -m 644 $(DBC) $(DESTDIR)$(PREFIX)/share/zmp/zmp.dbc
 	install -m 644 vehicles/*.ini $(DESTDIR)$(PREFIX)/share/zmp/vehicles/
+	install -m 644 daemon/README.md $(DESTDIR)$(PREFIX)/share/doc/zmp/zmpd.md

@@ -25,7 +25,7 @@ int zmp_guard_init(zmp_guard *g, const zmp_guard_config *c)
     if (!g || !c || !(c->threshold > 0.0) || !(c->duration > 0.0) ||
         !isfinite(c->warn) || !isfinite(c->rest) ||
         !(c->counter_amplitude >= 0.0) || c->strategy < ZMP_STRATEGY_NONE ||
-        c->strategy > ZMP_STRATEGY_COUNTER)
+        c->strategy > ZMP_STRATEGY_COUNTER_ONLY)
         return ZMP_E_INVAL;
     memset(g, 0, sizeof *g);
     g->cfg = *c;
@@ -82,7 +82,8 @@ int zmp_guard_step(zmp_guard *g, double t, double yp, double steer_now,
         if (over && c->strategy == ZMP_STRATEGY_RETURN) {
             start(g, ZMP_GUARD_RETURNING, t, steer_now, c->rest, side);
             triggered = 1;
-        } else if (over && c->strategy == ZMP_STRATEGY_COUNTER) {
+        } else if (over && (c->strategy == ZMP_STRATEGY_COUNTER ||
+                            c->strategy == ZMP_STRATEGY_COUNTER_ONLY)) {
             /* Eq. (28a): to the opposite amplitude, -A about the rest. */
             const double dev = steer_now - c->rest;
             const double amp = c->counter_amplitude > 0.0 ? c->counter_amplitude : fabs(dev);
@@ -92,7 +93,7 @@ int zmp_guard_step(zmp_guard *g, double t, double yp, double steer_now,
         }
         break;
     case ZMP_GUARD_COUNTERING:
-        if (over && side == -g->side) {
+        if (over && side == -g->side && c->strategy == ZMP_STRATEGY_COUNTER) {
             /* Eq. (28b): the over-correction now threatens the other side. */
             start(g, ZMP_GUARD_RETURNING, t, steer_now, c->rest, side);
             triggered = 1;

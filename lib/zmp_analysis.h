@@ -47,7 +47,8 @@ double zmp_halfcos(double from, double to, double t0, double duration, double t)
 typedef enum zmp_strategy {
     ZMP_STRATEGY_NONE = 0,    /* monitor only: warn, never correct */
     ZMP_STRATEGY_RETURN = 1,  /* correction #1, Eq. (27) */
-    ZMP_STRATEGY_COUNTER = 2  /* correction #2, Eq. (28a/b) */
+    ZMP_STRATEGY_COUNTER = 2, /* correction #2, Eq. (28a/b) */
+    ZMP_STRATEGY_COUNTER_ONLY = 3 /* Eq. (28a) without (28b): the paper's Fig. 12(b) */
 } zmp_strategy;
 
 typedef enum zmp_guard_state {

@@ -18,7 +18,7 @@
 enum { OPT_VEHICLE = 256, OPT_MANEUVER, OPT_AMPLITUDE, OPT_FREQUENCY,
        OPT_PREVIEW, OPT_SPEED, OPT_BANK, OPT_LAG, OPT_DT, OPT_DURATION,
        OPT_FORMAT, OPT_INITIAL, OPT_NOCORR, OPT_JOBS, OPT_MAXPREV, OPT_METHOD,
-       OPT_CORRDUR, OPT_EVERY, OPT_RIGID };
+       OPT_CORRDUR, OPT_EVERY, OPT_RIGID, OPT_NOSECOND };
 
 /* Options common to all three. */
 typedef struct scen_opts {
@@ -113,6 +113,7 @@ static void sim_help(FILE *f)
         "  --frequency HZ     steering frequency f (default 0.55; sine-dwell 0.7)\n"
         "  --preview S        preview horizon T (default 0.33)\n"
         "  --no-correction    driver only (the paper's Fig. 6b)\n"
+        "  --no-second-correction  maneuver 2 without Eq. (28b) (the paper's Fig. 12b)\n"
         "  --correction-duration S  length of each correction (default 1/(2f))\n"
         "  --every N          print every Nth sample (default 1)\n"
         COMMON_HELP
@@ -147,6 +148,7 @@ int cmd_sim(int argc, char **argv)
         { "frequency", required_argument, 0, OPT_FREQUENCY },
         { "preview", required_argument, 0, OPT_PREVIEW },
         { "no-correction", no_argument, 0, OPT_NOCORR },
+        { "no-second-correction", no_argument, 0, OPT_NOSECOND },
         { "correction-duration", required_argument, 0, OPT_CORRDUR },
         { "every", required_argument, 0, OPT_EVERY },
         { "format", required_argument, 0, OPT_FORMAT },
@@ -155,7 +157,7 @@ int cmd_sim(int argc, char **argv)
     scen_defaults(&so);
     const char *man = NULL, *format = "csv";
     double amp = NAN, freq = NAN, preview = 0.33, corr = 0.0;
-    int nocorr = 0, every = 1, o, r;
+    int nocorr = 0, nosecond = 0, every = 1, o, r;
     optind = 1;
     while ((o = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
         if ((r = scen_opt("sim", o, &so)) == 2)
@@ -170,6 +172,7 @@ int cmd_sim(int argc, char **argv)
         case OPT_CORRDUR: if (cli_number("sim", "--correction-duration", optarg, &corr)) return 2; break;
         case OPT_EVERY: if (cli_int("sim", "--every", optarg, &every) || every < 1) return 2; break;
         case OPT_NOCORR: nocorr = 1; break;
+        case OPT_NOSECOND: nosecond = 1; break;
         case OPT_FORMAT: format = optarg; break;
         case 'h': sim_help(stdout); return 0;
         default: return cli_usage_error("sim", "bad option");
@@ -205,6 +208,11 @@ int cmd_sim(int argc, char **argv)
         if (!(freq > 0.0))
             return cli_usage_error("sim", "--frequency must be positive");
         c.driver.frequency = freq;
+    }
+    if (nosecond) {
+        if (c.strategy != ZMP_STRATEGY_COUNTER)
+            return cli_usage_error("sim", "--no-second-correction needs --maneuver 2");
+        c.strategy = ZMP_STRATEGY_COUNTER_ONLY;
     }
     if (nocorr)
         c.strategy = ZMP_STRATEGY_NONE;

@@ -134,6 +134,19 @@ START_TEST(counter_strategy_eq28)
 }
 END_TEST
 
+START_TEST(counter_only_skips_eq28b)
+{
+    zmp_guard g = make(ZMP_STRATEGY_COUNTER_ONLY, 1);
+    zmp_guard_out o;
+    zmp_guard_step(&g, 1.0, 1.05, -0.15, &o);
+    ck_assert_int_eq(o.state, ZMP_GUARD_COUNTERING);
+    zmp_guard_step(&g, 3.0, -1.5, 0.2, &o);         /* the other side: no 28b */
+    ck_assert(!o.triggered);
+    ck_assert_int_eq(o.state, ZMP_GUARD_COUNTERING);
+    ck_assert_double_eq_tol(zmp_guard_command(&g, 10.0, 0), 0.2, 1e-12);
+}
+END_TEST
+
 START_TEST(counter_times_out_on_a_bus)
 {
     zmp_guard g = make(ZMP_STRATEGY_COUNTER, 0);
@@ -179,6 +192,7 @@ int main(void)
     tcase_add_test(g, return_strategy);
     tcase_add_test(g, return_hands_back_without_latch);
     tcase_add_test(g, counter_strategy_eq28);
+    tcase_add_test(g, counter_only_skips_eq28b);
     tcase_add_test(g, counter_times_out_on_a_bus);
     tcase_add_test(g, none_strategy_and_reset);
     suite_add_tcase(s, g);

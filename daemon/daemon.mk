@@ -67,7 +67,8 @@ ZMPD_WRAP := -Wl,--wrap=socket,--wrap=bind,--wrap=setsockopt,--wrap=ioctl \
 
 ZMPD_TEST_OBJ := $(O)/obj/tests/daemon/test_frames.o $(O)/obj/tests/daemon/test_zmpd.o \
     $(O)/obj/tests/daemon/test_pipeline.o $(O)/obj/tests/daemon/simlog.o \
-    $(O)/obj/tests/daemon/sim_frames.o $(O)/obj/tests/daemon/zmpd_simlog.o
+    $(O)/obj/tests/daemon/sim_frames.o $(O)/obj/tests/daemon/zmpd_simlog.o \
+    $(O)/obj/tests/daemon/bench_pipeline.o
 $(ZMPD_TEST_OBJ): ALL_CFLAGS += $(ZMPD_TEST_CFLAGS)
 $(ZMPD_TEST_OBJ): | $(ZMPD_GEN)/zmp_dbc.h $(ZMPD_GEN)/vehicle/zmp_dbc_vehicle.h
 
@@ -163,9 +164,15 @@ $(ZMPD_BENCH_LOG): $(ZMPD_SIMLOG)
 	@mkdir -p $(@D)
 	$(ZMPD_SIMLOG) --vehicle vehicles/gmc2500-1989.ini --repeat $(BENCH_REPEAT) > $@
 
+$(ZMPD_TEST_DIR)/bench_pipeline: $(O)/obj/tests/daemon/bench_pipeline.o $(ZMPD_OBJ) \
+        $(ZMPD_GEN_OBJ) $(ZMPD_SIM_OBJ) $(LIBZMP_A)
+	@mkdir -p $(@D)
+	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(LIB_LIBS)
+
 .PHONY: bench-zmpd
-bench-zmpd: $(ZMPD) $(ZMPD_BENCH_LOG)
+bench-zmpd: $(ZMPD) $(ZMPD_BENCH_LOG) $(ZMPD_TEST_DIR)/bench_pipeline
 	@sh tests/daemon/bench.sh $(ZMPD) $(ZMPD_BENCH_LOG) $(ZMPD_GOLDEN_ARGS)
+	@$(ZMPD_TEST_DIR)/bench_pipeline vehicles/gmc2500-1989.ini
 
 # ---- install -----------------------------------------------------------------
 .PHONY: install-zmpd

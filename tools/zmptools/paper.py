@@ -330,7 +330,9 @@ def collect(r: Runner, root: Path) -> Data:
             args = ["sim", f"--vehicle={veh['v1']}", f"--maneuver={m}", f"--amplitude={a}",
                     f"--frequency={f}", f"--preview={t:.2f}", "--format=csv"]
             if not corrected:
-                args.append("--no-correction")
+                # Fig. 6(b): no correction at all; Fig. 12(b): the
+                # over-correction of Eq. 28a kept, only Eq. 28b dropped.
+                args.append("--no-correction" if m == 1 else "--no-second-correction")
             d.sims[(m, corrected)] = read_csv(r.run(name, args))
             require(d.sims[(m, corrected)], SIM_COLS, "sim")
     d.driver_side = read_csv(r.derived("driver_side2", lambda rr: driver_side_csv(rr, veh["v1"])))
@@ -415,7 +417,8 @@ def fig_sim(on: dict, off: dict, preview: float, maneuver: int, path: Path) -> N
                              gridspec_kw={"height_ratios": [2.2, 1]})
     ymax = 1.1 * max(np.nanmax(np.abs(c[k])) for c in (on, off) for k in ("yzmp_now", "yzmp_preview"))
     smax = 1.1 * max(np.nanmax(np.abs(np.degrees(c["steer_rad"]))) for c in (on, off))
-    for col, (cols, label) in enumerate(((on, "(a) with correction"), (off, "(b) without correction"))):
+    off_label = "(b) without correction" if maneuver == 1 else "(b) without the second correction"
+    for col, (cols, label) in enumerate(((on, "(a) with correction"), (off, off_label))):
         t = cols["t_s"]
         ax = axes[0, col]
         ax.plot(t, cols["yzmp_now"], color="C0", label="current $y_{ZMP}$")

@@ -369,8 +369,8 @@ def render(d: Data, figs: dict[str, str]) -> str:
             "case needs about 0.6 s (see the file's comment).",
             "- Variations #2 and #3 (`-v2`, `-v3`) keep the roll-centre height of the original truck "
             "(h − h_sr = 0.453 m): Table 3's h_sr (1.06 m, 0.75 m) exceed h.",
-            "- Fig. 12(b) here is the run with no correction at all; the paper's 12(b) keeps the "
-            "over-correction and omits only the second correction (28b), which the CLI cannot select.",
+            "- Fig. 12(b), as in the paper, keeps the over-correction (28a) and omits only the second "
+            "correction (28b) (`zmp sim --no-second-correction`).",
             "- The paper's CARSIM results (dotted lines of Fig. 7, panels 8(b) and 14(b)) are not part "
             "of this report: every number here is the linear roll model's.",
             ""]
@@ -400,7 +400,7 @@ def render(d: Data, figs: dict[str, str]) -> str:
         "contour1": "Fig. 8 — min preview contours, correction #1",
         "bode": "Fig. 9 — Bode plot, steering to current and previewed yZMP (T = 0.33 s)",
         "peaks2": "Fig. 11 — peak current yZMP against preview, correction #2",
-        "sim2": "Fig. 12 — yZMP (a) with and (b) without correction #2",
+        "sim2": "Fig. 12 — yZMP (a) with correction #2 and (b) without its second correction (28b)",
         "lines2": "Fig. 13 — min preview against frequency, correction #2",
         "contour2": "Fig. 14 — min preview contours, correction #2",
         "speed": "Fig. 15 — min preview against speed, with and without tire lag",

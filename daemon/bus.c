@@ -79,6 +79,12 @@ int zmpd_can_open(zmpd_can *c)
         err = -errno;
         goto fail;
     }
+    /* Best effort (the kernel caps them at rmem_max/wmem_max): room for a
+     * burst of a saturated bus while the loop serves a timer, and for our
+     * answers when the interface queue is busy. */
+    int rcvbuf = ZMPD_CAN_RCVBUF, sndbuf = ZMPD_CAN_SNDBUF;
+    (void)setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
+    (void)setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
     struct sockaddr_can addr;
     memset(&addr, 0, sizeof addr);
     addr.can_family = AF_CAN;

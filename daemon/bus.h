@@ -25,6 +25,14 @@
 #ifndef ZMPD_LOG_BUF
 #define ZMPD_LOG_BUF 65536
 #endif
+/* Socket buffers: a CAN frame costs the kernel about 1 KiB of buffer
+ * accounting, so 1 MiB holds ~1000 frames, 0.1 s of a saturated bus. */
+#ifndef ZMPD_CAN_RCVBUF
+#define ZMPD_CAN_RCVBUF (1 << 20)
+#endif
+#ifndef ZMPD_CAN_SNDBUF
+#define ZMPD_CAN_SNDBUF (256 << 10)
+#endif
 #ifndef ZMPD_CAN_MAX_FILTERS
 #define ZMPD_CAN_MAX_FILTERS 8
 #endif

@@ -6,7 +6,8 @@
 #   make fuzz             libFuzzer targets, FUZZ_SECONDS each (clang)
 #   make bench            bench-zmpd: replay throughput and peak RSS
 
-CANTOOLS ?= $(CURDIR)/.venv/bin/cantools
+# The project virtualenv (make deps) has cantools; else whatever is on PATH.
+CANTOOLS ?= $(if $(wildcard $(CURDIR)/.venv/bin/cantools),$(CURDIR)/.venv/bin/cantools,cantools)
 DBC      := dbc/zmp.dbc
 ZMPD_GEN := $(O)/gen
 ZMPD_DEFAULT_VEHICLE ?= $(PREFIX)/share/zmp/vehicles/gmc2500-1989.ini

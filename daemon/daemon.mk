@@ -34,6 +34,11 @@ $(ZMPD_GEN)/zmp_dbc.c: $(DBC)
 	$(CANTOOLS) generate_c_source --node ZMPD --database-name zmp_dbc --use-round -o $(@D) $<
 $(ZMPD_GEN)/zmp_dbc.h: $(ZMPD_GEN)/zmp_dbc.c ;
 
+# Bits used by each message: zmpd drops frames with stray bits set.
+$(ZMPD_GEN)/zmp_dbc_masks.h: $(DBC) dbc/gen_masks.py
+	@mkdir -p $(@D)
+	$(PYTHON) dbc/gen_masks.py $< zmp_dbc > $@.tmp && mv $@.tmp $@
+
 # The other side of the bus, for the tests and the log generator.
 $(ZMPD_GEN)/vehicle/zmp_dbc_vehicle.c: $(DBC)
 	@mkdir -p $(@D)
@@ -51,7 +56,7 @@ $(ZMPD_VEH_OBJ): $(ZMPD_GEN)/vehicle/zmp_dbc_vehicle.c $(ZMPD_GEN)/vehicle/zmp_d
 
 $(ZMPD_OBJ) $(ZMPD_MAIN_OBJ): ALL_CFLAGS += -I$(ZMPD_GEN) -Idaemon \
     -DZMPD_DEFAULT_VEHICLE=\"$(ZMPD_DEFAULT_VEHICLE)\"
-$(ZMPD_OBJ) $(ZMPD_MAIN_OBJ): | $(ZMPD_GEN)/zmp_dbc.h
+$(ZMPD_OBJ) $(ZMPD_MAIN_OBJ): | $(ZMPD_GEN)/zmp_dbc.h $(ZMPD_GEN)/zmp_dbc_masks.h
 
 $(ZMPD): $(ZMPD_MAIN_OBJ) $(ZMPD_OBJ) $(ZMPD_GEN_OBJ) $(LIBZMP_A)
 	@mkdir -p $(@D)
@@ -71,7 +76,7 @@ ZMPD_TEST_OBJ := $(O)/obj/tests/daemon/test_frames.o $(O)/obj/tests/daemon/test_
     $(O)/obj/tests/daemon/sim_frames.o $(O)/obj/tests/daemon/zmpd_simlog.o \
     $(O)/obj/tests/daemon/bench_pipeline.o
 $(ZMPD_TEST_OBJ): ALL_CFLAGS += $(ZMPD_TEST_CFLAGS)
-$(ZMPD_TEST_OBJ): | $(ZMPD_GEN)/zmp_dbc.h $(ZMPD_GEN)/vehicle/zmp_dbc_vehicle.h
+$(ZMPD_TEST_OBJ): | $(ZMPD_GEN)/zmp_dbc.h $(ZMPD_GEN)/zmp_dbc_masks.h $(ZMPD_GEN)/vehicle/zmp_dbc_vehicle.h
 
 ZMPD_SIM_OBJ := $(O)/obj/tests/daemon/sim_frames.o $(ZMPD_VEH_OBJ)
 
@@ -134,9 +139,10 @@ FUZZ_DIR := build/fuzz
 FUZZ_FLAGS := -std=c11 -g -O1 -fsanitize=address,undefined,fuzzer -fno-sanitize-recover=undefined -Ilib -Idaemon -I$(FUZZ_DIR)/gen
 FUZZ_TARGETS := fuzz_logline fuzz_frame
 
-$(FUZZ_DIR)/gen/zmp_dbc.c: $(DBC)
+$(FUZZ_DIR)/gen/zmp_dbc.c: $(DBC) dbc/gen_masks.py
 	@mkdir -p $(@D)
 	$(CANTOOLS) generate_c_source --node ZMPD --database-name zmp_dbc --use-round -o $(@D) $<
+	$(PYTHON) dbc/gen_masks.py $< zmp_dbc > $(@D)/zmp_dbc_masks.h
 
 $(FUZZ_DIR)/fuzz_logline: tests/fuzz/fuzz_logline.c daemon/bus.c daemon/e2e.c daemon/frames.c $(FUZZ_DIR)/gen/zmp_dbc.c
 	$(FUZZ_CC) $(FUZZ_FLAGS) -o $@ $^

@@ -8,6 +8,7 @@
 #include <stddef.h>
 #include "frames.h"
 #include "zmp_dbc.h"
+#include "zmp_dbc_masks.h"
 
 static const char *const input_names[ZMPD_IN_COUNT] = {
     "STEERING", "VEHICLE_SPEED", "IMU", "IMU_ATTITUDE", "ROAD"
@@ -15,6 +16,10 @@ static const char *const input_names[ZMPD_IN_COUNT] = {
 static const uint32_t input_ids[ZMPD_IN_COUNT] = {
     ZMP_DBC_STEERING_FRAME_ID, ZMP_DBC_VEHICLE_SPEED_FRAME_ID,
     ZMP_DBC_IMU_FRAME_ID, ZMP_DBC_IMU_ATTITUDE_FRAME_ID, ZMP_DBC_ROAD_FRAME_ID
+};
+static const uint8_t *const input_used[ZMPD_IN_COUNT] = {
+    ZMP_DBC_STEERING_USED, ZMP_DBC_VEHICLE_SPEED_USED, ZMP_DBC_IMU_USED,
+    ZMP_DBC_IMU_ATTITUDE_USED, ZMP_DBC_ROAD_USED
 };
 static const unsigned input_cycle_ms[ZMPD_IN_COUNT] = {
     ZMP_DBC_STEERING_CYCLE_TIME_MS, ZMP_DBC_VEHICLE_SPEED_CYCLE_TIME_MS,
@@ -46,7 +51,8 @@ int64_t zmpd_input_cycle_ns(zmpd_input in)
 const char *zmpd_verdict_name(zmpd_verdict v)
 {
     static const char *const names[ZMPD_V_COUNT] = {
-        "ok", "foreign", "bad length", "bad CRC", "out of range", "counter jump"
+        "ok", "foreign", "bad length", "bad CRC", "out of range", "counter jump",
+        "unused bits set"
     };
     return (unsigned)v < ZMPD_V_COUNT ? names[v] : "?";
 }
@@ -77,6 +83,14 @@ zmpd_verdict zmpd_frame_decode(const zmpd_frame *f, zmpd_decoded *out)
         return ZMPD_V_BAD_LENGTH;
     if (!zmpd_e2e_crc_ok(f->id, f->data))
         return ZMPD_V_BAD_CRC;
+    /* Unused bits are 0 on this bus: a frame that is not laid out like the
+     * message is not that message, whatever its CRC says. */
+    const uint8_t *used = input_used[in];
+    uint8_t stray = 0;
+    for (int i = 0; i < 8; i++)
+        stray |= (uint8_t)(f->data[i] & ~used[i]);
+    if (stray)
+        return ZMPD_V_UNUSED_BITS;
 
     zmpd_decoded d = { .input = (zmpd_input)in,
                        .counter = zmpd_e2e_counter(f->data) };

@@ -58,12 +58,14 @@ typedef enum zmpd_verdict {
     ZMPD_V_BAD_CRC,
     ZMPD_V_OUT_OF_RANGE,
     ZMPD_V_COUNTER_JUMP,   /* from zmpd_supervise_frame() */
+    ZMPD_V_UNUSED_BITS,    /* a bit outside every signal is set */
     ZMPD_V_COUNT
 } zmpd_verdict;
 
 const char *zmpd_verdict_name(zmpd_verdict v);
 
-/* Stateless decode and check of one frame: length, CRC, then ranges. */
+/* Stateless decode and check of one frame: length, CRC, unused bits, then
+ * ranges. */
 zmpd_verdict zmpd_frame_decode(const zmpd_frame *f, zmpd_decoded *out);
 
 /* ---- supervision ------------------------------------------------------ */

@@ -254,6 +254,7 @@ static void count_bad(zmpd_monitor *m, zmpd_verdict v, const zmpd_frame *f)
         m->interval.bad_crc++;
         break;
     case ZMPD_V_OUT_OF_RANGE:
+    case ZMPD_V_UNUSED_BITS:
         m->total.out_of_range++;
         m->interval.out_of_range++;
         break;

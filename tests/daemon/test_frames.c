@@ -189,6 +189,15 @@ static void test_decode_rejects(void **state)
             g.data[byte] ^= (uint8_t)(1u << bit);
             assert_int_equal(zmpd_frame_decode(&g, &d), ZMPD_V_BAD_CRC);
         }
+    /* Unused bits must be 0, even under a good CRC. */
+    zsim_steering(0.1, 3, &f);
+    f.data[5] = 0x01;
+    zmpd_e2e_protect(f.id, f.data, 3);
+    assert_int_equal(zmpd_frame_decode(&f, &d), ZMPD_V_UNUSED_BITS);
+    zsim_imu(0.1, 0.2, 3.0, 4, &f);
+    f.data[1] |= 0x80;
+    zmpd_e2e_protect(f.id, f.data, 4);
+    assert_int_equal(zmpd_frame_decode(&f, &d), ZMPD_V_UNUSED_BITS);
     /* The id is protected too: the same payload under another input id. */
     zsim_road(0.1, 2, &f);
     f.id = 0x103;

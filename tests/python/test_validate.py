@@ -1,7 +1,7 @@
 """The linear roll model (libzmp) against CommonRoad's multibody model.
 
 Tolerances are the measured agreement plus margin; docs/validation.md gives
-the measurements and why the margins are what they are.  Runtime ~15 s.
+the measurements and why the margins are what they are.  Runtime ~15 s (multibody minimum-preview searches dominate).
 """
 import math
 
@@ -64,14 +64,6 @@ def test_static_loads_and_straight_running(runner):
     assert sum(fz) == pytest.approx(ff + fr, rel=1e-3)
     assert fz[0] + fz[1] == pytest.approx(ff, rel=0.01)
     assert abs(veh.yzmp()) < 0.06
-
-
-def _steady(runner, vehicle, steer):
-    prof = z.make_profile(z.PROFILE_EVASIVE, steer, 0.5)
-    lin = validate.linear_run(vehicle, prof, duration=4.0)
-    r = runner.run(prof, duration=4.0, record=True)
-    k = len(r.t) - 1
-    return lin, r, k
 
 
 def test_state_map_and_steady_turn_agree(runner, vehicle):

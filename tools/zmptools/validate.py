@@ -23,10 +23,9 @@ import csv
 import ctypes
 import json
 import math
-import os
 import sys
 import time
-from dataclasses import dataclass, field, asdict
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -45,6 +44,8 @@ ACCEPT = 0.98            # linear: corrected peak below this counts as prevented
 PREVIEW_STEP = 0.01
 PREVIEW_MAX = 1.5
 SETTLE_AFTER = 1.5       # s simulated after a correction ends before "no lift"
+SCAN_TOP = 0.6           # s: the multibody search scans down from here ...
+SCAN_COARSE = 0.05       # s: ... in these steps, then in PREVIEW_STEP
 
 KINDS = {"evasive": z.PROFILE_EVASIVE, "fishhook": z.PROFILE_FISHHOOK,
          "sine-dwell": z.PROFILE_SINE_DWELL}
@@ -103,7 +104,7 @@ class LinearSearch:
         L.zmp_search_config_default(ctypes.byref(cfg))
         cfg.maneuver, cfg.accept = 1, ACCEPT          # ZMP_MANEUVER_RETURN
         cfg.preview_step, cfg.preview_max = PREVIEW_STEP, PREVIEW_MAX
-        cfg.method = 1                                # bisection, same lattice
+        cfg.method = 0                                # the paper's upward scan
         self.ctx = _SearchCtx()
         z._check(L.zmp_search_init(ctypes.byref(self.ctx), ctypes.byref(v),
                                    ctypes.byref(scn), ctypes.byref(cfg)), "zmp_search_init")
@@ -164,6 +165,7 @@ class MbResult:
     peak: float = 0.0
     min_load_fraction: float = 1.0
     steer_stats: dict = field(default_factory=dict)
+    ended: str = "duration"   # or "lift", "after-lift", "diverged"
 
 
 class MbRunner:
@@ -199,9 +201,11 @@ class MbRunner:
         return z.GuardLogic(gc)
 
     def run(self, prof, strategy=z.STRATEGY_NONE, preview=0.0, duration=None,
-            stop_at_lift=False, record=True, start=None) -> MbResult:
+            stop_at_lift=False, record=True, start=None, after_lift=0.5) -> MbResult:
         """zmp_simulate's loop with the multibody vehicle as the plant.
-        start = (k, MultibodyVehicle) resumes a run at sample k."""
+        start = (k, MultibodyVehicle) resumes a run at sample k.  The model
+        has no lift-off (a lifted tire's force goes negative), so a run ends
+        after_lift seconds after the lift at the latest."""
         dt = self.dt
         if duration is None:
             corr = 0.5 / prof.frequency if prof.frequency > 0 else 0.5
@@ -232,22 +236,38 @@ class MbRunner:
             if res.t_lift < 0 and lf < mb.LIFT_FRACTION:
                 res.t_lift = t
                 if stop_at_lift:
+                    res.ended = "lift"
                     break
+            if res.t_lift >= 0 and t >= res.t_lift + after_lift:
+                res.ended = "after-lift"
+                break
             if out.state == z.GUARD_HOLD and t_end is None:
                 t_end = t + SETTLE_AFTER
             if t_end is not None and t >= t_end and stop_at_lift:
                 break
-            veh.step(g.command(t + dt, z.profile_eval(prof, t + dt)))
+            try:
+                veh.step(g.command(t + dt, z.profile_eval(prof, t + dt)))
+            except (ZeroDivisionError, ValueError, OverflowError):
+                res.ended = "diverged"   # e.g. a wheel speed reaching zero
+                break
         res.steer_stats = veh.stats.as_dict()
         return res
 
 
 def mb_min_preview(runner: MbRunner, amplitude: float, frequency: float,
                    rate_limit: float) -> dict:
-    """Smallest preview on the 0.01 s lattice whose correction #1 keeps every
-    multibody tire above 2.5 % of its static load (bisection, as the
-    library's search).  The driver-only run is simulated once and kept; a
-    corrected run restarts from its state at the trigger instant."""
+    """Smallest preview on the 0.01 s lattice from which on correction #1
+    keeps every multibody tire above 2.5 % of its static load.
+
+    Not the paper's upward scan: on the multibody model the trigger instant
+    is not monotonic in the preview (the linear rows see a saturated-tire
+    state), so near the lift threshold a short preview can prevent lift
+    while longer ones up to ~0.15 s do not.  A horizon that works only by
+    that accident is no design value, so the search scans DOWN from
+    SCAN_TOP, first in 0.05 s then in 0.01 s steps, and reports the last
+    preview before the first failure; passes_at_zero flags the accident.
+    The driver-only run is simulated once and kept; a corrected run restarts
+    from its state at the trigger instant."""
     prof = Maneuver("evasive", math.degrees(amplitude), frequency).profile(rate_limit)
     dt = runner.dt
     veh = runner.vehicle()
@@ -264,42 +284,47 @@ def mb_min_preview(runner: MbRunner, amplitude: float, frequency: float,
             lifted = True
             break
         veh.step(z.profile_eval(prof, (k + 1) * dt))
+    clipped = veh.stats.clipped       # the driver's input, up to the lift
+    base = {"simulations": sims, "clipped": clipped, "passes_at_zero": False}
     if not lifted:
-        return {"status": "no-rollover", "min_preview": -1.0, "simulations": sims}
+        return dict(base, status="no-rollover", min_preview=-1.0)
     X = np.array(xs)
     U = np.array(us)
+    cache = {}
 
     def prevented(ip: int) -> bool:
-        nonlocal sims
+        if ip in cache:
+            return cache[ip]
         r = runner.rows(ip * PREVIEW_STEP)
         kx = np.array(r.kx[:6])
         yp = (X @ kx + U * r.ku[0] + runner.bank * (r.ku[1] + r.h_bank)) * runner.inv_ht
         over = np.nonzero(np.abs(yp) >= 1.0)[0]
         if over.size == 0:
-            return False       # no trigger before the lift
+            cache[ip] = False      # no trigger before the lift
+            return False
         k = int(over[0])
         v2 = runner.vehicle()
         v2.x, v2.t = list(snaps[k][0]), snaps[k][1]
-        sims += 1
+        base["simulations"] += 1
         res = runner.run(prof, z.STRATEGY_RETURN, ip * PREVIEW_STEP, stop_at_lift=True,
                          record=False, start=(k, v2))
-        return res.t_lift < 0
+        cache[ip] = res.t_lift < 0
+        return cache[ip]
 
-    hi = int(round(PREVIEW_MAX / PREVIEW_STEP))
-    if not prevented(hi):
-        return {"status": "not-preventable", "min_preview": -1.0, "simulations": sims}
-    lo = -1                  # lo fails (or is below the lattice), hi passes
-    if prevented(0):
-        hi = 0
-    else:
-        lo = 0
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if prevented(mid):
-            hi = mid
-        else:
-            lo = mid
-    return {"status": "found", "min_preview": hi * PREVIEW_STEP, "simulations": sims}
+    coarse = int(round(SCAN_COARSE / PREVIEW_STEP))
+    top = int(round(SCAN_TOP / PREVIEW_STEP))
+    top_max = int(round(PREVIEW_MAX / PREVIEW_STEP))
+    while not prevented(top):
+        top += coarse
+        if top > top_max:
+            return dict(base, status="not-preventable", min_preview=-1.0)
+    ip = top
+    while ip - coarse >= 0 and prevented(ip - coarse):
+        ip -= coarse
+    while ip - 1 >= 0 and prevented(ip - 1):
+        ip -= 1
+    base["passes_at_zero"] = ip == 0 or prevented(0)
+    return dict(base, status="found", min_preview=ip * PREVIEW_STEP)
 
 
 # ---- the comparison table ----------------------------------------------------
@@ -340,6 +365,7 @@ def compare(v, runner: MbRunner, m: Maneuver, with_preview=True, lin_search=None
         row["lin_min_preview"] = lr["min_preview"] if lr["status"] == "found" else float("nan")
         row["mb_min_preview"] = mr["min_preview"] if mr["status"] == "found" else float("nan")
         row["lin_search"], row["mb_search"] = lr["status"], mr["status"]
+        row["mb_passes_at_zero"] = mr["passes_at_zero"]
     return row
 
 
@@ -383,15 +409,18 @@ def contour_grid(v, runner, amplitudes_deg, freqs, log=None):
                 lin[i, j] = lr["min_preview"]
             if mr["status"] == "found":
                 mbg[i, j] = mr["min_preview"]
-            status[(a, f)] = (lr["status"], mr["status"], mr["simulations"])
+            status[(a, f)] = (lr["status"], mr["status"], mr["simulations"], mr["clipped"],
+                              int(mr["passes_at_zero"]))
             if log:
-                print("  %5.2f deg %5.2f Hz  lin %-15s %5s  mb %-15s %5s  (%d mb runs)" % (
-                    a, f, lr["status"], fmt(lin[i, j], ".2f"), mr["status"],
-                    fmt(mbg[i, j], ".2f"), mr["simulations"]), file=log, flush=True)
+                print("  %5.2f deg %5.2f Hz  lin %-15s %5s  mb %-15s %5s  (%d mb runs, "
+                      "%d steps rate-clipped)" % (
+                          a, f, lr["status"], fmt(lin[i, j], ".2f"), mr["status"],
+                          fmt(mbg[i, j], ".2f"), mr["simulations"], mr["clipped"]),
+                      file=log, flush=True)
     return lin, mbg, status, time.perf_counter() - t0
 
 
-def draw_contours(amps, freqs, lin, mbg, path, title_extra=""):
+def draw_contours(amps, freqs, lin, mbg, path, title_extra="", clip=None):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -409,6 +438,10 @@ def draw_contours(amps, freqs, lin, mbg, path, title_extra=""):
         nr = ~np.isfinite(data)
         if nr.any():
             ax.scatter(F[nr], A[nr], marker="x", color="0.4", s=14, label="no lift / not found")
+            ax.legend(loc="lower right", fontsize=8)
+        if clip is not None and ax is axs[1] and clip.any():
+            ax.scatter(F[clip], A[clip], marker="o", facecolors="none", edgecolors="w",
+                       s=22, label="steering rate clipped (0.4 rad/s)")
             ax.legend(loc="lower right", fontsize=8)
         ax.set_title(name)
         ax.set_xlabel("steering frequency (Hz)")
@@ -534,13 +567,15 @@ def main(argv=None) -> int:
         with open(out / "contour.csv", "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(["amplitude_deg", "frequency_hz", "lin_min_preview_s", "lin_status",
-                        "mb_min_preview_s", "mb_status", "mb_runs"])
+                        "mb_min_preview_s", "mb_status", "mb_runs", "mb_rate_clipped_steps",
+                        "mb_passes_at_zero"])
             for i, a in enumerate(amps):
                 for j, fr in enumerate(freqs):
                     s = status[(a, fr)]
                     w.writerow([a, fr, fmt(lin[i, j], ".2f"), s[0], fmt(mbg[i, j], ".2f"),
-                                s[1], s[2]])
-        draw_contours(np.array(amps), np.array(freqs), lin, mbg, out / "contour.png")
+                                s[1], s[2], s[3], s[4]])
+        clip = np.array([[status[(a, fr)][3] > 0 for fr in freqs] for a in amps])
+        draw_contours(np.array(amps), np.array(freqs), lin, mbg, out / "contour.png", clip=clip)
         print("zmp-validate: %s/contour.png, contour.csv (%.1f s, %.2f s per cell)" %
               (out, el, el / (len(amps) * len(freqs))), file=sys.stderr)
         return 0

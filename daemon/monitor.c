@@ -386,6 +386,10 @@ int zmpd_monitor_init(zmpd_monitor *m, const zmpd_config *c,
     if (m->period_ns <= 0)
         return -1;
     zmpd_supervisor_init(&m->sup, c->stale_cycles);
+    /* The IMU runs at the configured period (the observer's), which may
+     * differ from the DBC's nominal cycle. */
+    m->sup.timeout_ns[ZMPD_IN_IMU] = c->stale_cycles * m->period_ns;
+    m->sup.timeout_ns[ZMPD_IN_ATTITUDE] = c->stale_cycles * m->period_ns;
     for (int i = 0; i < ZMPD_RL_COUNT; i++)
         zmpd_ratelimit_init(&m->rl[i], NS);
     zmpd_ratelimit_init(&m->rl[ZMPD_RL_STATE], NS / 10);

@@ -111,8 +111,8 @@ ZMPD_TESTS := $(patsubst tests/daemon/%.c,$(ZMPD_TEST_DIR)/%,$(wildcard tests/da
 ZMPD_GOLDEN := tests/daemon/golden
 ZMPD_GOLDEN_ARGS := --vehicle vehicles/gmc2500-1989.ini --config $(ZMPD_GOLDEN)/zmpd.ini
 
-.PHONY: check-daemon check-daemon-golden golden-update
-check-daemon: $(ZMPD_TESTS) check-daemon-golden
+.PHONY: check-daemon check-daemon-golden check-daemon-cli golden-update
+check-daemon: $(ZMPD_TESTS) check-daemon-golden check-daemon-cli
 	@set -e; for t in $(ZMPD_TESTS); do echo "== $$t"; $$t; done
 
 check-daemon-golden: $(ZMPD)
@@ -121,6 +121,20 @@ check-daemon-golden: $(ZMPD)
 	$(ZMPD) $(ZMPD_GOLDEN_ARGS) --replay $(ZMPD_GOLDEN)/return.log \
 	    -o $(ZMPD_TEST_DIR)/return.out 2>$(ZMPD_TEST_DIR)/return.err
 	diff -u $(ZMPD_GOLDEN)/return.expected $(ZMPD_TEST_DIR)/return.out
+
+# The command line: help, version, and exit status 2 for usage errors.
+check-daemon-cli: $(ZMPD)
+	@echo "== zmpd command line"
+	@$(ZMPD) --version | grep -q '^zmpd [0-9]'
+	@$(ZMPD) --help | grep -q 'Examples:'
+	@set -e; for a in "--bogus" "--horizon 9" "--strategy brake" "--config /nonexistent.ini" \
+	        "--output x.log" "extra-arg" "--log-level loud"; do \
+	    rc=0; $(ZMPD) $$a >/dev/null 2>&1 || rc=$$?; \
+	    if [ $$rc -ne 2 ]; then echo "zmpd $$a: exit $$rc, want 2"; exit 1; fi; \
+	done
+	@rc=0; $(ZMPD) --vehicle /nonexistent.ini --replay /dev/null 2>/dev/null || rc=$$?; \
+	    if [ $$rc -ne 1 ]; then echo "zmpd with a missing vehicle: exit $$rc, want 1"; exit 1; fi
+	@$(ZMPD) $(ZMPD_GOLDEN_ARGS) --replay - < /dev/null | cmp -s - /dev/null
 
 golden-update: $(ZMPD) $(ZMPD_SIMLOG)
 	$(ZMPD_SIMLOG) --vehicle vehicles/gmc2500-1989.ini > $(ZMPD_GOLDEN)/return.log

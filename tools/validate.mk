@@ -20,6 +20,8 @@ validate: $(LIBZMP_SO)
 paper-validate: $(LIBZMP_SO)
 	@mkdir -p $(PAPER_VALIDATE_DIR)
 	$(ZMP_VALIDATE) table -o $(PAPER_VALIDATE_DIR)/table.txt --csv $(PAPER_VALIDATE_DIR)/table.csv
+	$(ZMP_VALIDATE) --bank 8 table -o $(PAPER_VALIDATE_DIR)/table-bank8.txt \
+		--csv $(PAPER_VALIDATE_DIR)/table-bank8.csv
 	$(ZMP_VALIDATE) contour --amplitudes $(VALIDATE_AMPS) --frequencies $(VALIDATE_FREQS) \
 		--out $(PAPER_VALIDATE_DIR)
 	$(ZMP_VALIDATE) trace --amplitude 3 --frequency 0.6 --preview 0.18 \

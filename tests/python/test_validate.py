@@ -153,3 +153,21 @@ def test_multibody_plant_interface():
     r, p, ay = plant.imu(0.0)
     assert r == out["yaw_rate"] and ay == out["lat_accel"]
     assert math.isfinite(plant.yzmp_now(0.0))
+
+
+def test_bank_emulation_matches_the_linear_bank_input(vehicle):
+    """8 deg bank, no steering, both from rest on the flat at t = 0: the
+    road-plane gravity the multibody model gets gives the linear model's
+    steady roll (measured 0.0154 vs 0.0153 rad) and yZMP (0.148 vs 0.157)."""
+    bank = math.radians(8.0)
+    prof = z.make_profile(z.PROFILE_NONE, 0.0, 0.5)
+    cfg = z.sim_config(speed=validate.SPEED, bank=bank, dt=validate.DT, profile=prof,
+                       strategy=z.STRATEGY_NONE, duration=3.0)
+    samples, _ = z.simulate(vehicle, cfg)
+    veh = mb.MultibodyVehicle(speed=validate.SPEED, dt=validate.DT, bank=bank)
+    for _ in samples[:-1]:
+        veh.step(0.0)
+    xl, xm = samples[-1]["x"], veh.linear_state()
+    assert xm[z.X_PHI] == pytest.approx(xl[z.X_PHI], rel=0.05)
+    assert xm[z.X_R] == pytest.approx(xl[z.X_R], rel=0.2)
+    assert veh.yzmp() == pytest.approx(samples[-1]["yzmp_now"], rel=0.10)

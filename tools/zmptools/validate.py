@@ -140,6 +140,17 @@ class Maneuver:
         return f"{self.kind} {self.amplitude_deg:g} deg"
 
 
+def up_slope_sign(bank: float) -> float:
+    """Sign that makes an amplitude steer up the slope (the paper's case)."""
+    return -1.0 if bank > 0.0 else 1.0
+
+
+def up_slope(m: Maneuver, bank: float) -> Maneuver:
+    if bank == 0.0:
+        return m
+    return Maneuver(m.kind, up_slope_sign(bank) * abs(m.amplitude_deg), m.frequency)
+
+
 def linear_run(v, prof, strategy=z.STRATEGY_NONE, preview=0.0, speed=SPEED,
                bank=BANK, dt=DT, duration=0.0):
     cfg = z.sim_config(speed=speed, bank=bank, dt=dt, profile=prof, strategy=strategy,
@@ -387,7 +398,7 @@ def print_table(rows, out=sys.stdout):
     for r in rows:
         print("%-26s %10s %10s %7s %11s %12s %8s %8s %5d" % (
             r["maneuver"], fmt(r["lin_t_lift"]), fmt(r["mb_t_lift"]),
-            fmt(r["dt_lift"], "+.3f") if not math.isnan(r["dt_lift"]) else "-",
+            format(r["dt_lift"], "+.3f") if not math.isnan(r["dt_lift"]) else "-",
             fmt(abs(r["lin_yzmp_at_mb_lift"]), ".2f"), fmt(abs(r["mb_yzmp_at_lift"]), ".2f"),
             fmt(r["lin_min_preview"], ".2f"), fmt(r["mb_min_preview"], ".2f"),
             r["steer_clipped_steps"]), file=out)
@@ -403,8 +414,9 @@ def contour_grid(v, runner, amplitudes_deg, freqs, log=None):
     t0 = time.perf_counter()
     for i, a in enumerate(amplitudes_deg):
         for j, f in enumerate(freqs):
-            lr = ls.cell(math.radians(a), f)
-            mr = mb_min_preview(runner, math.radians(a), f, rate)
+            sa = math.radians(a) * up_slope_sign(runner.bank)
+            lr = ls.cell(sa, f)
+            mr = mb_min_preview(runner, sa, f, rate)
             if lr["status"] == "found":
                 lin[i, j] = lr["min_preview"]
             if mr["status"] == "found":
@@ -420,7 +432,8 @@ def contour_grid(v, runner, amplitudes_deg, freqs, log=None):
     return lin, mbg, status, time.perf_counter() - t0
 
 
-def draw_contours(amps, freqs, lin, mbg, path, title_extra="", clip=None):
+def draw_contours(amps, freqs, lin, mbg, path, title_extra="", clip=None, speed=SPEED,
+                  bank_deg=0.0):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -455,7 +468,7 @@ def draw_contours(amps, freqs, lin, mbg, path, title_extra="", clip=None):
     axs[2].set_xlabel("steering frequency (Hz)")
     fig.colorbar(cd, ax=axs[2], label="preview difference (s)", pad=0.01)
     axs[0].set_ylabel("steering amplitude, road wheel (deg)")
-    fig.suptitle("VW Vanagon, %.1f m/s, bank 0%s" % (SPEED, title_extra))
+    fig.suptitle("VW Vanagon, %.1f m/s, bank %g deg%s" % (speed, bank_deg, title_extra))
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
 
@@ -493,7 +506,8 @@ def draw_trace(v, runner, m: Maneuver, preview, path):
         ax.set_ylim(-3, 3)
         ax.legend(fontsize=7, loc="lower left")
     axs[1].set_xlabel("t (s)")
-    fig.suptitle("%s, VW Vanagon %.1f m/s" % (m.label, runner.speed))
+    fig.suptitle("%s, VW Vanagon %.1f m/s, bank %g deg" % (m.label, runner.speed,
+                                                        math.degrees(runner.bank)))
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
@@ -509,6 +523,10 @@ def main(argv=None) -> int:
                "  zmp-validate trace --amplitude 3 --frequency 0.6 --preview 0.2 --out trace.png\n")
     ap.add_argument("--vehicle", default=None, help="roll-model INI (default vehicles/vw-vanagon.ini)")
     ap.add_argument("--speed", type=float, default=SPEED, help="m/s (default %(default)s)")
+    ap.add_argument("--bank", type=float, default=0.0,
+                    help="deg (default 0); emulated in the multibody model by the road-plane "
+                         "component of gravity.  With a bank, amplitudes steer up the slope "
+                         "(their sign is made opposite to the bank's), as in the paper")
     ap.add_argument("--no-rate-limit", action="store_true",
                     help="let the multibody steering move faster than the set's 0.4 rad/s")
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -533,13 +551,14 @@ def main(argv=None) -> int:
     except (z.ZmpError, FileNotFoundError) as e:
         print(f"zmp-validate: {e}", file=sys.stderr)
         return 2
-    runner = MbRunner(v, speed=args.speed, rate_limit=not args.no_rate_limit)
+    runner = MbRunner(v, speed=args.speed, bank=math.radians(args.bank),
+                      rate_limit=not args.no_rate_limit)
 
     if args.cmd == "table":
         t0 = time.perf_counter()
         ls = None if args.no_preview else LinearSearch(v, runner.speed, runner.bank, runner.dt)
-        rows = [compare(v, runner, m, with_preview=not args.no_preview, lin_search=ls)
-                for m in DEFAULT_SET]
+        rows = [compare(v, runner, up_slope(m, runner.bank), with_preview=not args.no_preview,
+                        lin_search=ls) for m in DEFAULT_SET]
         el = time.perf_counter() - t0
         f = sys.stdout if args.output == "-" else open(args.output, "w", newline="")
         if args.format == "text":
@@ -575,12 +594,13 @@ def main(argv=None) -> int:
                     w.writerow([a, fr, fmt(lin[i, j], ".2f"), s[0], fmt(mbg[i, j], ".2f"),
                                 s[1], s[2], s[3], s[4]])
         clip = np.array([[status[(a, fr)][3] > 0 for fr in freqs] for a in amps])
-        draw_contours(np.array(amps), np.array(freqs), lin, mbg, out / "contour.png", clip=clip)
+        draw_contours(np.array(amps), np.array(freqs), lin, mbg, out / "contour.png", clip=clip,
+                      speed=args.speed, bank_deg=args.bank)
         print("zmp-validate: %s/contour.png, contour.csv (%.1f s, %.2f s per cell)" %
               (out, el, el / (len(amps) * len(freqs))), file=sys.stderr)
         return 0
 
-    m = Maneuver("evasive", args.amplitude, args.frequency)
+    m = up_slope(Maneuver("evasive", args.amplitude, args.frequency), runner.bank)
     draw_trace(v, runner, m, args.preview, args.out)
     return 0
 

@@ -591,7 +591,8 @@ def main(argv=None) -> int:
             for i, a in enumerate(amps):
                 for j, fr in enumerate(freqs):
                     s = status[(a, fr)]
-                    w.writerow([a, fr, fmt(lin[i, j], ".2f"), s[0], fmt(mbg[i, j], ".2f"),
+                    w.writerow(["%g" % a, "%g" % round(fr, 6), fmt(lin[i, j], ".2f"), s[0],
+                                fmt(mbg[i, j], ".2f"),
                                 s[1], s[2], s[3], s[4]])
         clip = np.array([[status[(a, fr)][3] > 0 for fr in freqs] for a in amps])
         draw_contours(np.array(amps), np.array(freqs), lin, mbg, out / "contour.png", clip=clip,

@@ -72,3 +72,19 @@ class Link:
             if r is None:
                 return out
             out.append(r)
+
+    def sync_imu_counter(self, listen_s: float = 0.05) -> None:
+        """Start our IMU counter past the one zmpd's timer statuses echo: while
+        it has no IMU it reports DEGRADED at the IMU rate with the last
+        counter it saw (0 after start-up), so no old status can pass for the
+        answer to our first IMU frame.  Frames still to be encoded by this
+        link's codec use it."""
+        seen = self.drain()
+        deadline = time.monotonic() + listen_s
+        while time.monotonic() < deadline:
+            r = self.recv(max(0.0, deadline - time.monotonic()))
+            if r is not None:
+                seen.append(r)
+        echoes = [r.sig["ImuCounterEcho"] for r in seen if r.name == "ZMP_STATUS"]
+        if echoes:
+            self.codec._next["IMU"] = (echoes[-1] + 1) & 0x0F

@@ -35,17 +35,28 @@ def sleep_until(t_ns: int) -> None:
 class Pacer:
     """Deadlines relative to a start instant; records how late each came."""
 
-    def __init__(self, lead_s: float = 0.05):
+    def __init__(self, lead_s: float = 0.05, rebase_s: float | None = None):
+        """rebase_s: when a deadline is missed by more than this, shift the
+        whole schedule instead of catching up with a burst (lockstep: a stall
+        stays one long gap, the ticks after it keep their spacing)."""
         self.start_ns = time.monotonic_ns() + int(lead_s * 1e9)
+        self.rebase_ns = None if rebase_s is None else int(rebase_s * 1e9)
         self.errors_us: list[float] = []
+        self.rebases = 0
 
     def wait(self, offset_s: float) -> None:
         deadline = self.start_ns + int(round(offset_s * 1e9))
-        if time.monotonic_ns() < deadline:
+        now = time.monotonic_ns()
+        if self.rebase_ns is not None and now - deadline > self.rebase_ns:
+            self.start_ns += now - deadline
+            self.rebases += 1
+            return
+        if now < deadline:
             sleep_until(deadline)
 
     def sent(self, offset_s: float) -> None:
-        """Record the lateness of a send due at offset_s (call right after)."""
+        """Record the lateness of a send due at offset_s (call right after;
+        after a shift, against the shifted schedule)."""
         deadline = self.start_ns + int(round(offset_s * 1e9))
         self.errors_us.append((time.monotonic_ns() - deadline) / 1000.0)
 
@@ -55,4 +66,5 @@ class Pacer:
             return "timing: nothing sent"
         p99 = e[min(len(e) - 1, int(0.99 * (len(e) - 1) + 0.5))]
         return (f"timing error vs the absolute schedule over {len(e)} frames: "
-                f"p50 {statistics.median(e):.0f} us, p99 {p99:.0f} us, max {e[-1]:.0f} us")
+                f"p50 {statistics.median(e):.0f} us, p99 {p99:.0f} us, max {e[-1]:.0f} us"
+                + (f", schedule shifted after {self.rebases} stalls" if self.rebases else ""))

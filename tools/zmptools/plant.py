@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import math
 import sys
 import time
 from dataclasses import dataclass, field
@@ -107,16 +106,22 @@ def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = Tr
     between_ticks(k, link) runs after tick k's status (fault injection);
     on_tick(k, row) sees each recorded row."""
     own = link is None
+    pacer = None
     link = link or Link(iface, scn.codec)
     plant = z.Plant(scn.vehicle, scn.speed, scn.dt, scn.bank)
     noise = scn.noise()
+    first_noise = next(noise)   # any import it needs happens before the clock starts
     out = Run()
     out.baseline_peak, out.baseline_lift = baseline(scn)
-    pacer = Pacer() if (mode == "realtime" or pace > 0) else None
     corr_active, corr_req = False, 0.0
     last_status = None
     try:
-        link.drain()
+        link.sync_imu_counter()
+        _warm_up(scn.codec)
+        if mode == "realtime":
+            pacer = Pacer()
+        elif pace > 0:
+            pacer = Pacer(rebase_s=2 * scn.dt * pace)
         for k in range(scn.ticks()):
             t = k * scn.dt
             driver = z.profile_eval(scn.profile, t)
@@ -124,7 +129,7 @@ def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = Tr
             steer = corr_req if applied else driver
             y_plant = plant.yzmp_now(steer)
             imu = plant.imu(steer)
-            e = next(noise)
+            e = first_noise if k == 0 else next(noise)
             imu = tuple(a + b for a, b in zip(imu, e))
             if pacer:
                 pacer.wait(t * (pace if mode == "lockstep" else 1.0))
@@ -133,6 +138,7 @@ def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = Tr
                     corr_active, corr_req, last_status = _take(out, r, corr_active,
                                                                corr_req, last_status)
             t_send = time.monotonic()
+            t_wall = time.time()
             imu_ctr = None
             for name, sig in scn.tick_signals(k, steer, imu):
                 c = link.send(name, sig)
@@ -150,7 +156,10 @@ def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = Tr
                         break
                     corr_active, corr_req, last_status = _take(out, r, corr_active,
                                                                corr_req, last_status)
-                    if r.name == "ZMP_STATUS" and r.sig["ImuCounterEcho"] == imu_ctr:
+                    # zmpd's timer reports DEGRADED with the last IMU counter
+                    # while no IMU comes: only a status after our IMU answers it.
+                    if (r.name == "ZMP_STATUS" and r.sig["ImuCounterEcho"] == imu_ctr
+                            and r.t >= t_wall - 1e-3):
                         status = r
             else:
                 status = last_status
@@ -176,9 +185,20 @@ def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = Tr
     finally:
         if own:
             link.close()
-    if pacer:
+    if pacer and pacer.errors_us:
         out.timing = pacer.report()
     return out
+
+
+def _warm_up(codec: Codec) -> None:
+    """Encode and decode every message once: the first use of a cantools
+    message costs far more than the next ones (seconds under emulation),
+    and must not fall on the first paced tick."""
+    saved = dict(codec._next)
+    for m in codec.db.messages:
+        fid, data = codec.encode(m.name, {}, counter=0)
+        codec.decode(fid, data)
+    codec._next = saved
 
 
 def _take(out: Run, r, corr_active, corr_req, last_status):

@@ -43,6 +43,58 @@ def send_paced(bus: can.BusABC, frames, channel: str) -> Pacer:
     return pacer
 
 
+class Lockstep:
+    """What zmpd answered during a lockstep replay."""
+
+    def __init__(self):
+        self.ticks = []       # per IMU frame: (offset, status signals or None)
+        self.corrections = [] # (tick, signals)
+        self.diags = []       # signals of every ZMP_DIAG
+        self.unmatched = []   # (tick, signals): statuses that answered no IMU we sent
+
+    def states(self):
+        return [int(st["State"]) if st else -1 for _, st in self.ticks]
+
+    def first(self, states) -> float:
+        return next((t for t, st in self.ticks if st and int(st["State"]) in states), -1.0)
+
+
+def send_lockstep(link, frames, timeout: float = 1.0, between=None) -> Lockstep:
+    """Send (offset, id, data) frames in order; after each IMU frame wait for
+    the ZMP_STATUS echoing its counter (received after it was sent), so no
+    frame ever crosses a tick, whatever the machine's speed.  between(k,
+    link) runs after the status of IMU frame k (fault injection)."""
+    import time
+    from .dbc import counter_of
+    imu_id = link.codec.frame_id("IMU")
+    res, k = Lockstep(), 0
+    link.sync_imu_counter()   # frames is lazy: encoded with the link's codec
+    for off, fid, data in frames:
+        t_wall = time.time()
+        link.send_raw(fid, data)
+        if fid != imu_id:
+            continue
+        ctr, status = counter_of(data), None
+        deadline = time.monotonic() + timeout
+        while status is None:
+            r = link.recv(max(0.0, deadline - time.monotonic()))
+            if r is None:
+                break
+            if r.name == "ZMP_CORRECTION":
+                res.corrections.append((k, r.sig))
+            elif r.name == "ZMP_DIAG":
+                res.diags.append(r.sig)
+            elif (r.sig["ImuCounterEcho"] == ctr and r.t >= t_wall - 1e-3):
+                status = r.sig
+            else:
+                res.unmatched.append((k, r.sig))
+        res.ticks.append((off, status))
+        if between:
+            between(k, link)
+        k += 1
+    return res
+
+
 def write_candump(f, frames, channel: str) -> int:
     """The can-utils `candump -L` format, exactly: (sec.usec) iface ID#DATA
     (python-can's .log writer appends a direction flag candump does not)."""

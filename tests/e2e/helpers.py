@@ -1,0 +1,65 @@
+"""Shared pieces of the end-to-end tests: scenarios, zmpd configs, metrics."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+from pathlib import Path
+from types import SimpleNamespace
+
+from conftest import RESULTS, ROOT, VEHICLE
+
+from zmptools.dbc import Codec
+from zmptools.scenario import Scenario
+
+ZMP = Path(os.environ.get("ZMP_CLI", ROOT / "build" / "bin" / "zmp"))
+DEG = math.pi / 180.0
+OK, WARNING, INTERVENING, DEGRADED = range(4)
+
+
+def scenario(codec: Codec | None = None, **kw) -> Scenario:
+    a = dict(maneuver="1", amplitude=None, frequency=None, speed=26.8, bank=8.0,
+             vehicle=str(VEHICLE), duration=0.0, imu_noise=0.0, seed=1)
+    a.update(kw)
+    return Scenario.from_args(SimpleNamespace(**a), codec or Codec())
+
+
+# zmpd declares an input stale after stale_cycles of its cycle time on the
+# wall clock.  Under TCG emulation on a busy host a lockstep tick sometimes
+# takes longer than 3 IMU periods; the closed-loop tests are about the
+# correction, so they give the supervision room (the fault tests keep 3).
+LOCKSTEP_STALE_CYCLES = 100
+
+
+def paper_config(tmp_path: Path, strategy: str = "return",
+                 stale_cycles: int = LOCKSTEP_STALE_CYCLES) -> str:
+    """zmpd settings of the paper's analysis (and of zmp_simulate): the
+    correction holds rest once done (latch), correction #2 counter-steers to
+    the driver's amplitude, each half-cosine lasts 1/(2 f) of 0.55 Hz."""
+    p = tmp_path / f"zmpd-{strategy}.ini"
+    p.write_text(f"[zmpd]\nstrategy = {strategy}\nstale_cycles = {stale_cycles}\n"
+                 "[guard]\nlatch = 1\nduration = 0.909090909\n"
+                 f"counter_amplitude = {8.5 * DEG!r}\n")
+    return str(p)
+
+
+def zmp_sim_trigger(preview: float, dt: float, maneuver: str = "1") -> float:
+    """The instant `zmp sim` starts a correction, at sample period dt."""
+    out = subprocess.run([str(ZMP), "sim", "--vehicle", str(VEHICLE), "--maneuver", maneuver,
+                          "--preview", str(preview), "--dt", str(dt), "--format", "csv"],
+                         check=True, capture_output=True, text=True).stdout.splitlines()
+    cols = out[0].split(",")
+    it, ist = cols.index("t_s"), cols.index("state")
+    for line in out[1:]:
+        f = line.split(",")
+        if f[ist] != "DRIVER":
+            return float(f[it])
+    return -1.0
+
+
+def record(name: str, **values) -> None:
+    """Append a measured number to the results (make check-e2e prints them)."""
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    with open(RESULTS / "e2e-metrics.jsonl", "a") as f:
+        f.write(json.dumps({"test": name, **values}) + "\n")

@@ -1,0 +1,59 @@
+"""2 and 3. Closed loop in lockstep: the paper's Fig. 6 over a real bus."""
+import pytest
+
+from conftest import RESULTS
+from helpers import DEGRADED, paper_config, record, scenario
+
+from zmptools import plant
+
+
+def closed(iface, name, correction=True, **kw):
+    scn = scenario(**kw)
+    res = plant.run(scn, iface, "lockstep", correction=correction, pace=1.0)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    res.write_csv(str(RESULTS / f"{name}.csv"))
+    degraded = sum(1 for s in res.col("state") if s == DEGRADED)
+    assert degraded == 0, f"zmpd was DEGRADED for {degraded} ticks (late ticks? {res.timing})"
+    assert res.missing == 0, f"{res.missing} IMU frames got no ZMP_STATUS"
+    return res
+
+
+def test_correction_one_keeps_the_wheels_down(zmpd_factory, iface, tmp_path):
+    zmpd_factory("-H", "0.4", "-c", paper_config(tmp_path, "return"))
+    res = closed(iface, "closed-return")
+    t0, t1 = res.correction_span()
+    record("closed_loop_return", horizon=0.4, peak=round(res.peak(), 4),
+           baseline_peak=round(res.baseline_peak, 4), trigger_s=res.trigger_time(),
+           correction_s=[t0, t1], timing=res.timing)
+    assert res.baseline_peak > 1.0          # the driver alone lifts a wheel
+    assert res.trigger_time() > 0 and t0 > res.trigger_time()
+    assert res.peak() < 1.0
+
+
+def test_without_preview_the_correction_comes_too_late(zmpd_factory, iface, tmp_path):
+    zmpd_factory("-H", "0", "-c", paper_config(tmp_path, "return"))
+    res = closed(iface, "closed-horizon0")
+    record("closed_loop_horizon0", peak=round(res.peak(), 4), trigger_s=res.trigger_time())
+    assert res.trigger_time() > 0
+    assert res.peak() > 1.0
+
+
+def test_corrections_ignored_the_wheel_lifts(zmpd_factory, iface, tmp_path):
+    zmpd_factory("-H", "0.4", "-c", paper_config(tmp_path, "return"))
+    res = closed(iface, "closed-ignored", correction=False)
+    record("closed_loop_ignored", peak=round(res.peak(), 4))
+    assert res.corrections > 0              # zmpd asked ...
+    assert res.peak() > 1.0                 # ... and nobody listened
+    assert res.peak() == pytest.approx(res.baseline_peak, rel=1e-3)
+
+
+def test_correction_two_no_lift_on_either_side(zmpd_factory, iface, tmp_path):
+    zmpd_factory("-H", "0.5", "-c", paper_config(tmp_path, "counter"))
+    res = closed(iface, "closed-counter")
+    ys = res.col("yzmp_plant")
+    record("closed_loop_counter", horizon=0.5, peak_pos=round(max(ys), 4),
+           peak_neg=round(min(ys), 4), trigger_s=res.trigger_time())
+    assert res.trigger_time() > 0
+    assert max(ys) < 1.0 and min(ys) > -1.0
+    # the counter-steer really went to the other side
+    assert max(res.col("steer_rad")) > 0.05

@@ -1,0 +1,71 @@
+# The Python tools (tools/zmptools), the end-to-end tests over a real vcan,
+# the latency bench and the demo.
+#
+#   make check-python   unit tests of the tools, no CAN bus (tests/python)
+#   make check-e2e      zmpd on a real vcan (tests/e2e), through tools/vcan-run
+#   make bench-latency  IMU -> ZMP_STATUS latency, zmpd against a bare C echo
+#   make demo           deps, build, vcan, zmpd + closed-loop plant, fig6.png
+#
+# The tools load the library the checks build: ZMP_LIB points them at it.
+# With SANITIZE=1 that library needs the ASan runtime first in the process.
+
+ZMP_ECHO    := $(O)/bin/zmp-echo
+VCAN_RUN    := $(CURDIR)/tools/vcan-run
+E2E_DIR     := $(O)/e2e
+DEMO_DIR    := $(O)/demo
+E2E_TIMEOUT ?= 1500
+
+PY_ENV := PYTHONDONTWRITEBYTECODE=1 PYTHONPATH=$(CURDIR)/tools ZMP_LIB=$(abspath $(LIBZMP_SO))
+VCAN_ENV :=
+ifeq ($(SANITIZE),1)
+PY_ENV += LD_PRELOAD=$(shell $(CC) -print-file-name=libasan.so) ASAN_OPTIONS=detect_leaks=0
+VCAN_ENV += --env LD_PRELOAD
+endif
+
+BUILD_TARGETS += $(ZMP_ECHO)
+CHECK_TARGETS += check-python check-e2e
+BENCH_TARGETS += bench-latency
+
+$(ZMP_ECHO): $(O)/obj/tools/echo/echo.o
+	@mkdir -p $(@D)
+	$(CC) $(ALL_LDFLAGS) -o $@ $^
+
+.PHONY: check-python check-e2e bench-latency demo
+
+# pytest's exit status 5 (nothing collected) is a failure like any other.
+check-python: $(LIBZMP_SO)
+	@$(PY_ENV) $(PYTHON) -m pytest -q -p no:cacheprovider tests/python; rc=$$?; \
+	[ $$rc -eq 5 ] && echo "check-python: no tests collected" >&2; exit $$rc
+
+# ZMP_E2E_REQUIRE turns "no vcan" from a skip into a failure: make check must
+# not pass without having run them.
+check-e2e: $(ZMPD) $(ZMP_CLI) $(LIBZMP_SO) $(ZMP_ECHO)
+	@mkdir -p $(E2E_DIR); rm -f $(E2E_DIR)/e2e-metrics.jsonl; \
+	t0=$$(date +%s.%N); \
+	$(PY_ENV) ZMP_E2E_REQUIRE=1 ZMP_ZMPD=$(abspath $(ZMPD)) ZMP_CLI=$(abspath $(ZMP_CLI)) \
+	  $(VCAN_RUN) $(VCAN_ENV) --timeout $(E2E_TIMEOUT) --results $(E2E_DIR) -- \
+	  $(PYTHON) -m pytest -q -p no:cacheprovider -rs tests/e2e; rc=$$?; \
+	t1=$$(date +%s.%N); \
+	[ $$rc -eq 5 ] && echo "check-e2e: no tests collected" >&2; \
+	awk -v a=$$t0 -v b=$$t1 'BEGIN { printf "check-e2e: %.1f s (VM boot included)\n", b - a }'; \
+	[ -f $(E2E_DIR)/e2e-metrics.jsonl ] && sed 's/^/check-e2e: /' $(E2E_DIR)/e2e-metrics.jsonl; \
+	exit $$rc
+
+bench-latency: $(ZMPD) $(LIBZMP_SO) $(ZMP_ECHO)
+	@mkdir -p $(O)/bench
+	$(PY_ENV) $(VCAN_RUN) $(VCAN_ENV) --timeout 900 --results $(O)/bench -- \
+	  $(PYTHON) -m zmptools.latency --zmpd $(abspath $(ZMPD)) --echo $(abspath $(ZMP_ECHO))
+
+# One command on a fresh machine.  deps first, on its own: the build needs
+# what it installs (cantools generates zmpd's DBC code).  The plot is drawn
+# on the host after the VM is gone (matplotlib is slow under emulation).
+demo:
+	bash tools/deps.sh
+	$(MAKE) --no-print-directory $(ZMPD) $(LIBZMP_SO)
+	@mkdir -p $(DEMO_DIR)
+	$(PY_ENV) $(VCAN_RUN) $(VCAN_ENV) --timeout 600 --results $(DEMO_DIR) -- \
+	  $(PYTHON) -m zmptools.demo --zmpd $(abspath $(ZMPD)) --out $(abspath $(DEMO_DIR))
+	$(PY_ENV) MPLBACKEND=Agg $(PYTHON) -m zmptools.plot $(DEMO_DIR)/with.csv $(DEMO_DIR)/without.csv \
+	  --labels "with zmpd's correction,corrections ignored" -o $(DEMO_DIR)/fig6.png \
+	  --title "zmpd over SocketCAN: -8.5 deg at 0.55 Hz, 26.8 m/s, 8 deg bank, T = 0.4 s"
+	@echo "demo: wrote $(DEMO_DIR)/fig6.png"

@@ -3,6 +3,8 @@
  */
 #include "zmp.h"
 
+#include <string.h>
+
 static const char *const messages[ZMP_STATUS_COUNT] = {
     [ZMP_OK] = "success",
     [ZMP_E_INVAL] = "invalid argument",
@@ -27,4 +29,24 @@ const char *zmp_strerror(int status)
     if (status < 0 || status >= ZMP_STATUS_COUNT || !messages[status])
         return "unknown error";
     return messages[status];
+}
+
+size_t zmp_struct_size(const char *name)
+{
+#define S(type) { #type, sizeof(type) }
+    static const struct { const char *name; size_t size; } sizes[] = {
+        S(zmp_error), S(zmp_vehicle), S(zmp_model), S(zmp_rows), S(zmp_kinematics),
+        S(zmp_grid), S(zmp_table_config), S(zmp_table), S(zmp_speed_pos),
+        S(zmp_profile), S(zmp_guard_config), S(zmp_guard), S(zmp_guard_out),
+        S(zmp_observer_config), S(zmp_observer_gains), S(zmp_observer),
+        S(zmp_scenario), S(zmp_sim_sample), S(zmp_sim_config), S(zmp_sim_summary),
+        S(zmp_search_config), S(zmp_search_result), S(zmp_search_ctx),
+    };
+#undef S
+    if (!name)
+        return 0;
+    for (size_t i = 0; i < sizeof sizes / sizeof sizes[0]; i++)
+        if (strcmp(sizes[i].name, name) == 0)
+            return sizes[i].size;
+    return 0;
 }

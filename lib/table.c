@@ -71,11 +71,15 @@ size_t zmp_table_size(const zmp_table_config *cfg)
 }
 
 /* Normalised rows at one speed for every horizon, reduced to the interior
- * state: rows[h][RL].  The horizons are walked by multiplying the Van Loan
- * block by its one-step exponential, one expm per speed instead of one per
- * horizon. */
+ * state, accumulated into the table in place: dst[h * stride + j] =
+ * keep * dst[...] + add * row[j].  That is how the value (keep 0, add 1) and
+ * the central-difference slope (+1/2du at U+du, then -1/2du at U-du) land
+ * without scratch memory, so a table can live in the caller's memory alone.
+ * The horizons are walked by multiplying the Van Loan block by its one-step
+ * exponential, one expm per speed instead of one per horizon. */
 static int rows_at(const zmp_vehicle *v, const zmp_table_config *c, double U,
-                   const int *ridx, int nr, double *rows, double *disc)
+                   const int *ridx, int nr, double *dst, size_t stride, double keep,
+                   double add, double *disc)
 {
     zmp_model m;
     int rc = zmp_model_build(v, c->kind, U, &m);
@@ -119,12 +123,14 @@ static int rows_at(const zmp_vehicle *v, const zmp_table_config *c, double U,
         zmp_rows r;
         zmp_preview_rows_from(&m, (const double (*)[ZMP_NX_MAX])Ap,
                               (const double (*)[ZMP_NU])Bp, &r);
-        double *row = rows + (size_t)h * RL;
-        memset(row, 0, sizeof(double) * RL);
+        double row[RL] = { 0 };
         for (int i = 0; i < nr; i++)
             row[i] = r.kx[ridx[i]] * inv_ht;
         row[ZMP_NR_MAX + 0] = r.ku[0] * inv_ht;
         row[ZMP_NR_MAX + 1] = r.ku[1] * inv_ht;
+        double *d = dst + (size_t)h * stride;
+        for (int j = 0; j < RL; j++)
+            d[j] = (keep != 0.0 ? keep * d[j] : 0.0) + add * row[j];
     }
     if (disc && c->dt > 0.0) {
         double Ad[ZMP_NX_MAX][ZMP_NX_MAX], Bd[ZMP_NX_MAX][ZMP_NU];
@@ -164,39 +170,26 @@ int zmp_table_build_into(const zmp_vehicle *v, const zmp_table_config *cfg,
     t.disc = cfg->dt > 0.0 ? t.rows + (size_t)ns * nh * ENTRY : NULL;
     t.bytes = need;
 
-    /* Scratch for one speed: value, U+du and U-du rows. */
-    double *scratch = malloc(sizeof(double) * (size_t)nh * RL * 3);
-    if (!scratch)
-        return ZMP_E_NOMEM;
-    double *r0 = scratch, *rp = r0 + (size_t)nh * RL, *rm = rp + (size_t)nh * RL;
     double d0[ZMP_NR_MAX * ZMP_NR_MAX + ZMP_NR_MAX * ZMP_NU];
     double dp[sizeof d0 / sizeof d0[0]], dm[sizeof d0 / sizeof d0[0]];
+    const size_t stride = (size_t)ns * ENTRY;   /* next horizon, same speed */
+    const double half = 0.5 / SLOPE_DU;
     for (int s = 0; s < ns && rc == ZMP_OK; s++) {
         const double U = cfg->speeds.start + s * cfg->speeds.step;
-        rc = rows_at(v, cfg, U, t.ridx, nr, r0, d0);
+        double *e = t.rows + (size_t)s * ENTRY;
+        rc = rows_at(v, cfg, U, t.ridx, nr, e, stride, 0.0, 1.0, d0);
         if (rc == ZMP_OK)
-            rc = rows_at(v, cfg, U + SLOPE_DU, t.ridx, nr, rp, dp);
+            rc = rows_at(v, cfg, U + SLOPE_DU, t.ridx, nr, e + RL, stride, 0.0, half, dp);
         if (rc == ZMP_OK)
-            rc = rows_at(v, cfg, U - SLOPE_DU, t.ridx, nr, rm, dm);
-        if (rc != ZMP_OK)
-            break;
-        for (int h = 0; h < nh; h++) {
-            double *e = t.rows + ((size_t)h * ns + s) * ENTRY;
-            for (int j = 0; j < RL; j++) {
-                const size_t k = (size_t)h * RL + j;
-                e[j] = r0[k];
-                e[RL + j] = (rp[k] - rm[k]) / (2.0 * SLOPE_DU);
-            }
-        }
-        if (t.disc) {
-            double *e = t.disc + (size_t)s * 2 * dl;
+            rc = rows_at(v, cfg, U - SLOPE_DU, t.ridx, nr, e + RL, stride, 1.0, -half, dm);
+        if (rc == ZMP_OK && t.disc) {
+            double *de = t.disc + (size_t)s * 2 * dl;
             for (size_t j = 0; j < dl; j++) {
-                e[j] = d0[j];
-                e[dl + j] = (dp[j] - dm[j]) / (2.0 * SLOPE_DU);
+                de[j] = d0[j];
+                de[dl + j] = (dp[j] - dm[j]) * half;
             }
         }
     }
-    free(scratch);
     if (rc != ZMP_OK)
         return rc;
     *out = t;
@@ -215,6 +208,8 @@ int zmp_table_build(const zmp_vehicle *v, const zmp_table_config *cfg,
     int rc = zmp_table_build_into(v, cfg, mem, need, out);
     if (rc != ZMP_OK)
         free(mem);
+    else
+        out->owns = 1;
     return rc;
 }
 
@@ -222,7 +217,9 @@ void zmp_table_free(zmp_table *t)
 {
     if (!t)
         return;
-    free(t->rows);   /* disc lives in the same block */
+    if (t->owns)
+        free(t->rows);   /* disc lives in the same block */
+    t->owns = 0;
     t->rows = NULL;
     t->disc = NULL;
     t->bytes = 0;

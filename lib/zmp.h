@@ -69,6 +69,11 @@ typedef enum zmp_status {
 
 const char *zmp_strerror(int status);
 
+/* sizeof of a public struct by its name ("zmp_vehicle", "zmp_sim_config",
+ * ...), 0 for an unknown name: lets a binding in another language check
+ * that its mirror of the layout is right before it passes one in. */
+size_t zmp_struct_size(const char *name);
+
 /* Where and why a vehicle file was rejected.  line is 0 when the error
  * concerns the file as a whole (e.g. a missing key). */
 typedef struct zmp_error {
@@ -241,6 +246,7 @@ typedef struct zmp_table {
     /* discrete model per speed (reduced): ad[nr][nr], bd[nr][2] + slopes */
     double *disc;
     size_t bytes;                  /* memory held by the table */
+    int owns;                      /* 1: built by zmp_table_build, freed by zmp_table_free */
 } zmp_table;
 
 void zmp_table_config_default(zmp_table_config *cfg);
@@ -252,6 +258,7 @@ size_t zmp_table_size(const zmp_table_config *cfg);
 /* The same in caller-provided memory of at least zmp_table_size() bytes. */
 int zmp_table_build_into(const zmp_vehicle *v, const zmp_table_config *cfg,
                          void *mem, size_t mem_bytes, zmp_table *out);
+/* Frees what zmp_table_build allocated; leaves caller memory alone. */
 void zmp_table_free(zmp_table *t);
 
 /* Previewed yZMP normalised by T_r/2 at speed U for horizon index ih, from

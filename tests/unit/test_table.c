@@ -136,6 +136,7 @@ START_TEST(caller_memory_and_lag_table)
     ck_assert_int_eq(zmp_table_build_into(&v, &cfg, mem, need - 1, &t), ZMP_E_INVAL);
     ck_assert_int_eq(zmp_table_build_into(&v, &cfg, mem, need, &t), ZMP_OK);
     ck_assert_int_eq(t.nr, 6);
+    ck_assert_int_eq(t.owns, 0);
     /* the discrete model at a node equals the exact ZOH of the model */
     zmp_speed_pos pos;
     ck_assert_int_eq(zmp_table_locate(&t, 21.0, &pos), ZMP_OK);
@@ -152,7 +153,17 @@ START_TEST(caller_memory_and_lag_table)
             ck_assert_double_eq_tol(ad[i][j], Ad[idx[i]][idx[j]], 1e-9 * (1 + fabs(Ad[idx[i]][idx[j]])));
         ck_assert_double_eq_tol(bd[i][0], Bd[idx[i]][0], 1e-9 * (1 + fabs(Bd[idx[i]][0])));
     }
+    /* built in the caller's memory: the same numbers as an owned table */
+    zmp_table own;
+    ck_assert_int_eq(zmp_table_build(&v, &cfg, &own), ZMP_OK);
+    ck_assert_int_eq(own.owns, 1);
+    ck_assert_int_eq(memcmp(own.rows, t.rows, need), 0);
+    zmp_table_free(&own);
+    zmp_table_free(&t);   /* not ours to free: a no-op */
     free(mem);
+    ck_assert_uint_eq(zmp_struct_size("zmp_table"), sizeof(zmp_table));
+    ck_assert_uint_eq(zmp_struct_size("zmp_sim_config"), sizeof(zmp_sim_config));
+    ck_assert_uint_eq(zmp_struct_size("nonsense"), 0);
 }
 END_TEST
 

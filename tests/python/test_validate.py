@@ -134,6 +134,11 @@ def test_min_preview_high_frequency_multibody_asks_more(runner, vehicle):
                                   runner.params.steering.v_max)
     assert lin["status"] == mbr["status"] == "found"
     assert lin["min_preview"] < mbr["min_preview"] <= lin["min_preview"] + 0.10
+    # The tire-lag variant (sigma = |C|/K_ras from the bridge) closes the gap
+    # there: measured 0.16 s.
+    lag = validate.LinearSearch(vehicle, kind=z.MODEL_ROLL_LAG).cell(math.radians(3.0), 1.2)
+    assert lag["status"] == "found"
+    assert mbr["min_preview"] <= lag["min_preview"] <= mbr["min_preview"] + 0.05
 
 
 def test_min_preview_prevents_multibody_lift(runner, vehicle):

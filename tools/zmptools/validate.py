@@ -85,7 +85,7 @@ SEARCH_STATUS = {0: "found", 1: "no-rollover", 2: "not-preventable"}
 class LinearSearch:
     """zmp_search_init once, zmp_search_cell per (amplitude, frequency)."""
 
-    def __init__(self, v: z.Vehicle, speed=SPEED, bank=BANK, dt=DT):
+    def __init__(self, v: z.Vehicle, speed=SPEED, bank=BANK, dt=DT, kind=z.MODEL_ROLL):
         L = z.lib()
         P = ctypes.POINTER
         L.zmp_search_config_default.argtypes = [P(_SearchConfig)]
@@ -98,7 +98,7 @@ class LinearSearch:
         self.L = L
         scn = z.Scenario()
         L.zmp_scenario_default(ctypes.byref(scn))
-        scn.kind, scn.speed, scn.bank, scn.dt = z.MODEL_ROLL, speed, bank, dt
+        scn.kind, scn.speed, scn.bank, scn.dt = kind, speed, bank, dt
         scn.duration, scn.initial = 0.0, z.INITIAL_ZERO
         cfg = _SearchConfig()
         L.zmp_search_config_default(ctypes.byref(cfg))
@@ -347,7 +347,8 @@ DEFAULT_SET = [
 ]
 
 
-def compare(v, runner: MbRunner, m: Maneuver, with_preview=True, lin_search=None) -> dict:
+def compare(v, runner: MbRunner, m: Maneuver, with_preview=True, lin_search=None,
+            lag_search=None) -> dict:
     rate = runner.params.steering.v_max
     prof = m.profile(rate)
     lin = linear_run(v, prof, speed=runner.speed, bank=runner.bank, dt=runner.dt)
@@ -362,7 +363,8 @@ def compare(v, runner: MbRunner, m: Maneuver, with_preview=True, lin_search=None
            "mb_min_load": mbr.min_load_fraction,
            "steer_clipped_steps": mbr.steer_stats["clipped"],
            "steer_max_rate_asked": mbr.steer_stats["max_rate_asked"],
-           "lin_min_preview": float("nan"), "mb_min_preview": float("nan")}
+           "lin_min_preview": float("nan"), "mb_min_preview": float("nan"),
+           "lin_lag_min_preview": float("nan")}
     if mbr.t_lift >= 0:
         k = int(round(mbr.t_lift / runner.dt))
         if k < len(lin["yzmp"]):
@@ -374,6 +376,11 @@ def compare(v, runner: MbRunner, m: Maneuver, with_preview=True, lin_search=None
         lr = ls.cell(math.radians(m.amplitude_deg), m.frequency)
         mr = mb_min_preview(runner, math.radians(m.amplitude_deg), m.frequency, rate)
         row["lin_min_preview"] = lr["min_preview"] if lr["status"] == "found" else float("nan")
+        gs = lag_search or LinearSearch(v, runner.speed, runner.bank, runner.dt,
+                                        kind=z.MODEL_ROLL_LAG)
+        gr = gs.cell(math.radians(m.amplitude_deg), m.frequency)
+        row["lin_lag_min_preview"] = gr["min_preview"] if gr["status"] == "found" \
+            else float("nan")
         row["mb_min_preview"] = mr["min_preview"] if mr["status"] == "found" else float("nan")
         row["lin_search"], row["mb_search"] = lr["status"], mr["status"]
         row["mb_passes_at_zero"] = mr["passes_at_zero"]
@@ -393,22 +400,24 @@ def fmt(x, spec=".3f"):
 
 def print_table(rows, out=sys.stdout):
     hdr = ("manoeuvre", "t_lift lin", "t_lift mb", "mb-lin", "yzmp lin@mb",
-           "yzmp mb@lift", "Tmin lin", "Tmin mb", "clip")
-    print("%-26s %10s %10s %7s %11s %12s %8s %8s %5s" % hdr, file=out)
+           "yzmp mb@lift", "Tmin lin", "Tmin mb", "Tmin lag", "clip")
+    print("%-26s %10s %10s %7s %11s %12s %8s %8s %8s %5s" % hdr, file=out)
     for r in rows:
-        print("%-26s %10s %10s %7s %11s %12s %8s %8s %5d" % (
+        print("%-26s %10s %10s %7s %11s %12s %8s %8s %8s %5d" % (
             r["maneuver"], fmt(r["lin_t_lift"]), fmt(r["mb_t_lift"]),
             format(r["dt_lift"], "+.3f") if not math.isnan(r["dt_lift"]) else "-",
             fmt(abs(r["lin_yzmp_at_mb_lift"]), ".2f"), fmt(abs(r["mb_yzmp_at_lift"]), ".2f"),
             fmt(r["lin_min_preview"], ".2f"), fmt(r["mb_min_preview"], ".2f"),
-            r["steer_clipped_steps"]), file=out)
+            fmt(r["lin_lag_min_preview"], ".2f"), r["steer_clipped_steps"]), file=out)
 
 
 # ---- contour (Fig. 8 a/b) ----------------------------------------------------
 def contour_grid(v, runner, amplitudes_deg, freqs, log=None):
     ls = LinearSearch(v, runner.speed, runner.bank, runner.dt)
+    gs = LinearSearch(v, runner.speed, runner.bank, runner.dt, kind=z.MODEL_ROLL_LAG)
     rate = runner.params.steering.v_max
     lin = np.full((len(amplitudes_deg), len(freqs)), np.nan)
+    lag = np.full_like(lin, np.nan)
     mbg = np.full_like(lin, np.nan)
     status = {}
     t0 = time.perf_counter()
@@ -416,9 +425,12 @@ def contour_grid(v, runner, amplitudes_deg, freqs, log=None):
         for j, f in enumerate(freqs):
             sa = math.radians(a) * up_slope_sign(runner.bank)
             lr = ls.cell(sa, f)
+            gr = gs.cell(sa, f)
             mr = mb_min_preview(runner, sa, f, rate)
             if lr["status"] == "found":
                 lin[i, j] = lr["min_preview"]
+            if gr["status"] == "found":
+                lag[i, j] = gr["min_preview"]
             if mr["status"] == "found":
                 mbg[i, j] = mr["min_preview"]
             status[(a, f)] = (lr["status"], mr["status"], mr["simulations"], mr["clipped"],
@@ -429,22 +441,26 @@ def contour_grid(v, runner, amplitudes_deg, freqs, log=None):
                           a, f, lr["status"], fmt(lin[i, j], ".2f"), mr["status"],
                           fmt(mbg[i, j], ".2f"), mr["simulations"], mr["clipped"]),
                       file=log, flush=True)
-    return lin, mbg, status, time.perf_counter() - t0
+    return lin, lag, mbg, status, time.perf_counter() - t0
 
 
 def draw_contours(amps, freqs, lin, mbg, path, title_extra="", clip=None, speed=SPEED,
-                  bank_deg=0.0):
+                  bank_deg=0.0, lag=None):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axs = plt.subplots(1, 3, figsize=(15, 4.6), sharey=True,
-                            gridspec_kw={"wspace": 0.08})
-    vals = np.concatenate([lin[np.isfinite(lin)], mbg[np.isfinite(mbg)]])
+    if lag is None:
+        lag = np.full_like(lin, np.nan)
+    fig, ax4 = plt.subplots(2, 2, figsize=(12, 9.5), sharex=True, sharey=True,
+                            layout="constrained")
+    axs = [ax4[0, 0], ax4[0, 1], ax4[1, 1], ax4[1, 0]]   # a, b, diff, c
+    vals = np.concatenate([d[np.isfinite(d)] for d in (lin, mbg, lag)])
     vmax = max(0.05, float(vals.max())) if vals.size else 1.0
     levels = np.linspace(0.0, vmax, 11)
     F, A = np.meshgrid(freqs, amps)
     for ax, data, name in ((axs[0], lin, "(a) linear roll model (libzmp)"),
-                           (axs[1], mbg, "(b) CommonRoad multibody")):
+                           (axs[1], mbg, "(b) CommonRoad multibody"),
+                           (axs[3], lag, "(c) linear with tire lag (sigma from the bridge)")):
         cs = ax.contourf(F, A, np.ma.masked_invalid(data), levels=levels, cmap="viridis")
         ax.contour(F, A, np.ma.masked_invalid(data), levels=levels, colors="k",
                    linewidths=0.4)
@@ -454,20 +470,29 @@ def draw_contours(amps, freqs, lin, mbg, path, title_extra="", clip=None, speed=
             ax.legend(loc="lower right", fontsize=8)
         if clip is not None and ax is axs[1] and clip.any():
             ax.scatter(F[clip], A[clip], marker="o", facecolors="none", edgecolors="w",
-                       s=22, label="steering rate clipped (0.4 rad/s)")
+                       s=22, label="steering rate clipped (0.4 rad/s)", clip_on=False)
             ax.legend(loc="lower right", fontsize=8)
         ax.set_title(name)
+        fig.colorbar(cs, ax=ax, label="minimum preview (s), correction #1")
+    for ax in ax4[1]:
         ax.set_xlabel("steering frequency (Hz)")
-    fig.colorbar(cs, ax=axs[:2], label="minimum preview (s), correction #1", pad=0.01)
+    for ax in ax4[:, 0]:
+        ax.set_ylabel("steering amplitude, road wheel (deg)")
     diff = mbg - lin
     lim = max(0.02, float(np.nanmax(np.abs(diff)))) if np.isfinite(diff).any() else 0.1
     cd = axs[2].contourf(F, A, np.ma.masked_invalid(diff), levels=np.linspace(-lim, lim, 13),
                          cmap="RdBu_r")
     axs[2].contour(F, A, np.ma.masked_invalid(diff), levels=[0.0], colors="k", linewidths=1.0)
-    axs[2].set_title("(b) - (a): > 0 where the linear model asks too little")
-    axs[2].set_xlabel("steering frequency (Hz)")
-    fig.colorbar(cd, ax=axs[2], label="preview difference (s)", pad=0.01)
-    axs[0].set_ylabel("steering amplitude, road wheel (deg)")
+    dl = mbg - lag
+    title = "(b) - (a): > 0 where the linear model asks too little"
+    if np.isfinite(dl).any() and np.nanmin(dl) < 0 < np.nanmax(dl):
+        axs[2].contour(F, A, np.ma.masked_invalid(dl), levels=[0.0], colors="k",
+                       linewidths=1.0, linestyles="--")
+        title += "\ndashed: (b) - (c) = 0"
+    elif np.isfinite(dl).any() and np.nanmax(dl) <= 0:
+        title += "\n(c) asks at least (b) everywhere"
+    axs[2].set_title(title, fontsize=10)
+    fig.colorbar(cd, ax=axs[2], label="preview difference (s)")
     fig.suptitle("VW Vanagon, %.1f m/s, bank %g deg%s" % (speed, bank_deg, title_extra))
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
@@ -556,9 +581,12 @@ def main(argv=None) -> int:
 
     if args.cmd == "table":
         t0 = time.perf_counter()
-        ls = None if args.no_preview else LinearSearch(v, runner.speed, runner.bank, runner.dt)
+        ls = gs = None
+        if not args.no_preview:
+            ls = LinearSearch(v, runner.speed, runner.bank, runner.dt)
+            gs = LinearSearch(v, runner.speed, runner.bank, runner.dt, kind=z.MODEL_ROLL_LAG)
         rows = [compare(v, runner, up_slope(m, runner.bank), with_preview=not args.no_preview,
-                        lin_search=ls) for m in DEFAULT_SET]
+                        lin_search=ls, lag_search=gs) for m in DEFAULT_SET]
         el = time.perf_counter() - t0
         f = sys.stdout if args.output == "-" else open(args.output, "w", newline="")
         if args.format == "text":
@@ -582,21 +610,21 @@ def main(argv=None) -> int:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         print("zmp-validate: %d x %d cells" % (len(amps), len(freqs)), file=sys.stderr)
-        lin, mbg, status, el = contour_grid(v, runner, amps, freqs, log=sys.stderr)
+        lin, lag, mbg, status, el = contour_grid(v, runner, amps, freqs, log=sys.stderr)
         with open(out / "contour.csv", "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(["amplitude_deg", "frequency_hz", "lin_min_preview_s", "lin_status",
                         "mb_min_preview_s", "mb_status", "mb_runs", "mb_rate_clipped_steps",
-                        "mb_passes_at_zero"])
+                        "mb_passes_at_zero", "lin_lag_min_preview_s"])
             for i, a in enumerate(amps):
                 for j, fr in enumerate(freqs):
                     s = status[(a, fr)]
                     w.writerow(["%g" % a, "%g" % round(fr, 6), fmt(lin[i, j], ".2f"), s[0],
                                 fmt(mbg[i, j], ".2f"),
-                                s[1], s[2], s[3], s[4]])
+                                s[1], s[2], s[3], s[4], fmt(lag[i, j], ".2f")])
         clip = np.array([[status[(a, fr)][3] > 0 for fr in freqs] for a in amps])
         draw_contours(np.array(amps), np.array(freqs), lin, mbg, out / "contour.png", clip=clip,
-                      speed=args.speed, bank_deg=args.bank)
+                      speed=args.speed, bank_deg=args.bank, lag=lag)
         print("zmp-validate: %s/contour.png, contour.csv (%.1f s, %.2f s per cell)" %
               (out, el, el / (len(amps) * len(freqs))), file=sys.stderr)
         return 0

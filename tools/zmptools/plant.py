@@ -38,7 +38,7 @@ examples:
 """
 
 COLUMNS = ("t_s", "driver_rad", "steer_rad", "yzmp_plant", "yzmp_now", "yzmp_preview",
-           "state", "time_to_lift_s", "horizon_s", "corr_active", "corr_request_rad",
+           "state", "time_to_lift_s", "horizon_s", "corr_active", "corr_request_rad", "corr_applied",
            "rtt_us", "late_us", "V", "r", "phidot", "phi")
 
 

@@ -65,13 +65,24 @@ def plot(runs: list[tuple[str, dict]], out: str, title: str = "") -> None:
     ax[2].set_ylabel("zmpd")
 
     for i, (label, r) in enumerate(runs):
-        ax[3].plot(r["t_s"], [v * deg for v in r["phi"]], colors[i % 3], label=f"roll angle, {label}")
-        ax[3].plot(r["t_s"], [v * deg for v in r["r"]], colors[i % 3], ls=":",
-                   label=f"yaw rate (deg/s), {label}")
-    ax[3].set_ylabel("roll (deg), yaw rate (deg/s)")
+        ax[3].plot(r["t_s"], [v * deg for v in r["phi"]], colors[i % 3], label=label)
+    ax[3].set_ylabel("roll angle (deg)")
     ax[3].set_xlabel("time (s)")
     ax[3].legend(loc="best", fontsize=8)
 
+    # zmpd's trigger and the span its correction was applied
+    trig = next((tt for tt, st in zip(t, main["state"]) if st == 2), None)
+    applied = [tt for tt, a in zip(t, main.get("corr_applied", main["corr_active"])) if a]
+    if applied:
+        ax[0].axvspan(applied[0], applied[-1], color="C0", alpha=0.08, lw=0)
+        ax[0].text(applied[0], ax[0].get_ylim()[0], " correction applied", fontsize=8,
+                   va="bottom", color="C0")
+    if trig is not None:
+        for a in ax:
+            a.axvline(trig, color="C4", lw=0.8, ls="--")
+        ax[2].annotate(f"trigger t* = {trig:.2f} s", (trig, 2), xytext=(8, -14),
+                       textcoords="offset points", fontsize=8, color="C4")
+    ax[3].set_xlim(t[0], t[-1])
     for a in ax:
         a.grid(True, alpha=0.3)
     fig.suptitle(title or "zmpd in closed loop over SocketCAN", fontsize=11)

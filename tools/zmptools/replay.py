@@ -22,6 +22,7 @@ examples:
   zmp-replay -m fishhook -A 6 -o fish.log    candump -L log (zmpd --replay reads it)
   zmp-replay -m 1 --imu-noise 1 --seed 7 -o run.blf
   zmp-replay --log run.asc -i vcan0          play any recorded log onto the bus
+  zmp-replay -i vcan0 --lockstep             wait for zmpd's answer to every IMU frame
 
 Log formats by extension: .log (candump -L), .asc, .blf, .csv, .trc, .txt
 (python-can's writers and readers).
@@ -140,6 +141,9 @@ def main(argv=None) -> int:
     ap.add_argument("-i", "--iface", help="send in real time on this SocketCAN interface")
     ap.add_argument("-o", "--output", metavar="FILE", help="write a log instead (format by extension; - is candump -L on stdout)")
     ap.add_argument("--log", metavar="FILE", help="play this recorded log onto -i IFACE")
+    ap.add_argument("--lockstep", action="store_true",
+                    help="with -i: after each IMU frame wait for zmpd's ZMP_STATUS "
+                         "instead of the clock, and report when zmpd warned and intervened")
     ap.add_argument("--channel", default=None,
                     help="interface name written into logs (default: -i or vcan0)")
     ap.add_argument("--t0", type=float, default=0.0, metavar="S",
@@ -169,6 +173,18 @@ def main(argv=None) -> int:
             return 0
         print(f"zmp-replay: wrote {n} frames to {a.output}", file=sys.stderr)
         return 0
+    if a.lockstep:
+        from .canlink import Link
+        link = Link(a.iface, scn.codec if not a.log else Codec())
+        try:
+            res = send_lockstep(link, frames)
+        finally:
+            link.close()
+        n_none = sum(1 for _, st in res.ticks if st is None)
+        print(f"zmp-replay: {len(res.ticks)} IMU frames in lockstep, {n_none} unanswered; "
+              f"first WARNING at {res.first((1, 2)):.2f} s, INTERVENING at {res.first((2,)):.2f} s "
+              f"(-1: never)", file=sys.stderr)
+        return 0 if n_none == 0 else 3
     try:
         bus = open_bus(a.iface)
     except OSError as e:

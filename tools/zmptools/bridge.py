@@ -21,7 +21,7 @@ The derivations (docs/validation.md gives the reasoning):
                    the lateral compliance of the sprung/unsprung joint
                    (K_ras) gives the same first-order lag with sigma = |C|/K_ras
                    (the joint damper K_rad is ignored).  Only the tire-lag
-                   model variant uses sigma; the validation does not.
+                   model variant uses sigma (the validation's panel (c)).
 """
 from __future__ import annotations
 

@@ -117,11 +117,12 @@ def python_monitor(iface: str, n: int) -> None:
                   can_filters=[{"can_id": m.frame_id, "can_mask": 0x7FF}
                                for m in codec.db.messages if m.senders == ["VEHICLE"]])
     print("ready", flush=True)
-    t0, done = time.process_time(), 0
+    t0, done, received = time.process_time(), 0, 0
     while done < n:
         m = bus.recv(5.0)
         if m is None:
             break
+        received += 1
         name, sig = codec.decode(m.arbitration_id, bytes(m.data))
         if name == "IMU" and crc_ok(m.arbitration_id, bytes(m.data)):
             data = bytearray(8)
@@ -130,7 +131,7 @@ def python_monitor(iface: str, n: int) -> None:
             done += 1
     cpu = time.process_time() - t0
     bus.shutdown()
-    print(json.dumps({"frames": done, "cpu_s": cpu}), flush=True)
+    print(json.dumps({"frames": received, "imu": done, "cpu_s": cpu}), flush=True)
 
 
 def start(cmd, ready_text, log):
@@ -220,7 +221,7 @@ def main(argv=None) -> int:
         print(f"  {label:24s} {res[k]['p50']:8.0f} {res[k]['p99']:8.0f}")
     print(f"  zmpd p99 / echo p99 = {res['p99_ratio_zmpd_over_echo']:.2f} (goal <= 1.2)")
     print(f"  python-can + cantools monitor: {res['python_monitor_us']['cpu_us_per_frame']:.0f} us "
-          f"CPU per frame")
+          f"CPU per frame received (receive, decode, Crc; an answer per IMU frame)")
     return 0
 
 

@@ -3,6 +3,14 @@
 # it runs the full grids (about 10 s on two cores).
 PAPER_DIR ?= $(O)/paper
 
+# The multibody comparison of issue 6 (tools/validate.mk) runs after the
+# paper's figures, never beside them: both write under $(PAPER_DIR).
+# PAPER_VALIDATE=0 skips it (it takes a few minutes).
+PAPER_VALIDATE ?= 1
+
 .PHONY: paper
-paper: $(ZMP_CLI)
+paper: $(ZMP_CLI) $(LIBZMP_SO)
 	PYTHONPATH=$(CURDIR)/tools nice $(PYTHON) -m zmptools.paper --zmp $(ZMP_CLI) --out $(PAPER_DIR)
+ifeq ($(PAPER_VALIDATE),1)
+	@$(MAKE) --no-print-directory paper-validate PAPER_VALIDATE_DIR=$(PAPER_DIR)/validate
+endif

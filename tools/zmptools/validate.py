@@ -95,6 +95,14 @@ class LinearSearch:
         L.zmp_search_init.restype = _I
         L.zmp_search_cell.argtypes = [P(_SearchCtx), _D, _D, P(_SearchResult)]
         L.zmp_search_cell.restype = _I
+        L.zmp_struct_size.argtypes = [ctypes.c_char_p]
+        L.zmp_struct_size.restype = ctypes.c_size_t
+        for name, mirror in (("zmp_search_ctx", _SearchCtx), ("zmp_search_config", _SearchConfig),
+                             ("zmp_search_result", _SearchResult), ("zmp_scenario", z.Scenario),
+                             ("zmp_vehicle", z.Vehicle)):
+            if L.zmp_struct_size(name.encode()) != ctypes.sizeof(mirror):
+                raise RuntimeError(f"{name}: ctypes mirror is {ctypes.sizeof(mirror)} bytes, "
+                                   f"libzmp's is {L.zmp_struct_size(name.encode())}")
         self.L = L
         scn = z.Scenario()
         L.zmp_scenario_default(ctypes.byref(scn))

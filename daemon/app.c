@@ -73,6 +73,23 @@ static void arm(int fd, int64_t first_ns, int64_t period_ns)
     timerfd_settime(fd, 0, &its, NULL);
 }
 
+/* The supervision timer fires at the pipeline's next timed event, on the
+ * clock of the frames' kernel timestamps (CLOCK_REALTIME), so a lost input
+ * is seen at its exact deadline. */
+static void rearm_tick(zmpd_app *a)
+{
+    int64_t t = zmpd_monitor_next_event(&a->mon);
+    struct itimerspec its;
+    memset(&its, 0, sizeof its);
+    if (t != INT64_MAX) {
+        if (t <= 0)
+            t = 1;
+        its.it_value.tv_sec = (time_t)(t / 1000000000);
+        its.it_value.tv_nsec = (long)(t % 1000000000);
+    }
+    timerfd_settime(a->tick_fd, TFD_TIMER_ABSTIME | TFD_TIMER_CANCEL_ON_SET, &its, NULL);
+}
+
 static void try_open(zmpd_app *a)
 {
     int r = zmpd_can_open(&a->can);
@@ -109,7 +126,7 @@ int zmpd_app_setup(zmpd_app *a, char *err, size_t errlen)
     signal(SIGPIPE, SIG_IGN);
     a->epfd = epoll_create1(EPOLL_CLOEXEC);
     a->sigfd = signalfd(-1, &set, SFD_NONBLOCK | SFD_CLOEXEC);
-    a->tick_fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+    a->tick_fd = timerfd_create(CLOCK_REALTIME, TFD_NONBLOCK | TFD_CLOEXEC);
     a->retry_fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
     if (a->epfd < 0 || a->sigfd < 0 || a->tick_fd < 0 || a->retry_fd < 0 ||
         ep_add(a, a->sigfd, EV_SIG) < 0 || ep_add(a, a->tick_fd, EV_TICK) < 0 ||
@@ -117,10 +134,8 @@ int zmpd_app_setup(zmpd_app *a, char *err, size_t errlen)
         snprintf(err, errlen, "event loop set-up: %s", strerror(errno));
         return -1;
     }
-    /* Supervision runs at the IMU period: a lost IMU is reported within
-     * one period of its deadline. */
-    arm(a->tick_fd, a->mon.period_ns, a->mon.period_ns);
     zmpd_monitor_advance(&a->mon, a->clock());
+    rearm_tick(a);
     try_open(a);
     return 0;
 }
@@ -158,6 +173,7 @@ void zmpd_app_on_can(zmpd_app *a)
     zmpd_monitor_kernel_drops(&a->mon, a->clock(), zmpd_can_take_drops(&a->can));
     if (r < 0)
         link_lost(a, r < -1 ? r : -ENODEV);
+    rearm_tick(a);
 }
 
 static void drain(int fd)
@@ -169,8 +185,11 @@ static void drain(int fd)
 
 void zmpd_app_on_tick(zmpd_app *a)
 {
+    /* A wall-clock step cancels the timer (ECANCELED): the same as a tick,
+     * advance() notices the step and rearming sets it right. */
     drain(a->tick_fd);
     zmpd_monitor_advance(&a->mon, a->clock());
+    rearm_tick(a);
 }
 
 void zmpd_app_on_retry(zmpd_app *a)

@@ -75,12 +75,12 @@ void zmpd_model_free(zmpd_model *m)
 }
 
 /* ---- output ------------------------------------------------------------ */
-static void emit(zmpd_monitor *m, zmpd_frame *f, int64_t t)
+static int emit(zmpd_monitor *m, zmpd_frame *f, int64_t t)
 {
     f->t_ns = t;
     int r = m->sink.write(m->sink.ctx, f);
     if (r == 0)
-        return;
+        return 0;
     m->total.tx_fail++;
     /* A full transmit queue loses a frame: an overrun.  Without a link the
      * loss is already counted, as a link loss. */
@@ -89,6 +89,7 @@ static void emit(zmpd_monitor *m, zmpd_frame *f, int64_t t)
         zmpd_log_limited(&m->rl[ZMPD_RL_TX], t, ZMPD_LOG_WARNING,
                          "cannot send frame %03X: %s", (unsigned)f->id, strerror(-r));
     }
+    return r;
 }
 
 static void send_status(zmpd_monitor *m, const zmpd_status_msg *st, int64_t t)
@@ -297,7 +298,53 @@ void zmpd_monitor_frame(zmpd_monitor *m, const zmpd_frame *f)
 }
 
 /* ---- timers ----------------------------------------------------------- */
-static void tick(zmpd_monitor *m, int64_t t)
+/* Three kinds of timed events, all on the pipeline's clock (frame times):
+ * an input's staleness deadline (exact: its last frame + stale_cycles cycle
+ * times), the DEGRADED status sent every IMU period while the IMU is
+ * missing, and ZMP_DIAG every second.  The live loop arms its timer for
+ * zmpd_monitor_next_event(); a replay runs the same events between frames. */
+static int64_t next_deadline(const zmpd_monitor *m)
+{
+    int64_t t = INT64_MAX;
+    for (int i = 0; i < ZMPD_IN_COUNT; i++)
+        if (m->sup.have & (1u << i)) {
+            /* Stale when more than the timeout has passed. */
+            int64_t d = m->sup.last_ns[i] + m->sup.timeout_ns[i] + 1;
+            if (d < t)
+                t = d;
+        }
+    return t;
+}
+
+static int imu_missing(const zmpd_monitor *m)
+{
+    return !(m->sup.have & (1u << ZMPD_IN_IMU));
+}
+
+int64_t zmpd_monitor_next_event(const zmpd_monitor *m)
+{
+    if (!m->have_time)
+        return INT64_MAX;
+    int64_t t = m->next_diag_ns;
+    int64_t d = next_deadline(m);
+    if (d < t)
+        t = d;
+    if (imu_missing(m) && m->next_tick_ns < t)
+        t = m->next_tick_ns;
+    return t;
+}
+
+static void missing_status(zmpd_monitor *m, int64_t t)
+{
+    /* Without IMU frames there is no sample to answer: report DEGRADED at
+     * the IMU rate so that peers still see a status. */
+    degrade(m, t, missing_inputs(m));
+    zmpd_status_msg st = degraded_status(m);
+    send_status(m, &st, t);
+    m->next_tick_ns = t + m->period_ns;
+}
+
+static void supervise(zmpd_monitor *m, int64_t t)
 {
     unsigned went = zmpd_supervise_tick(&m->sup, t);
     for (int i = 0; i < ZMPD_IN_COUNT; i++) {
@@ -309,15 +356,10 @@ static void tick(zmpd_monitor *m, int64_t t)
                          "input %s stale: no valid frame for %d cycle times",
                          zmpd_input_name((zmpd_input)i), m->sup.stale_cycles);
     }
-    if (went & ZMPD_IN_REQUIRED)
+    if (went & (1u << ZMPD_IN_IMU))
+        missing_status(m, t);          /* at once, then every period */
+    else if (went & ZMPD_IN_REQUIRED)
         degrade(m, t, missing_inputs(m));
-    /* Without IMU frames there is no sample to answer: the timer reports
-     * DEGRADED at the IMU rate so that peers still see a status. */
-    if (!(m->sup.have & (1u << ZMPD_IN_IMU))) {
-        degrade(m, t, missing_inputs(m));
-        zmpd_status_msg st = degraded_status(m);
-        send_status(m, &st, t);
-    }
 }
 
 static void send_diag(zmpd_monitor *m, int64_t t)
@@ -325,9 +367,10 @@ static void send_diag(zmpd_monitor *m, int64_t t)
     zmpd_frame f;
     zmpd_encode_diag(&m->interval, m->ctr_diag, &f);
     m->ctr_diag = (m->ctr_diag + 1) % ZMPD_E2E_COUNTER_MOD;
-    memset(&m->interval, 0, sizeof m->interval);
     m->total.diag_out++;
-    emit(m, &f, t);
+    /* Counts that could not be sent (link down) go out with the next one. */
+    if (emit(m, &f, t) == 0)
+        memset(&m->interval, 0, sizeof m->interval);
 }
 
 void zmpd_monitor_advance(zmpd_monitor *m, int64_t now)
@@ -339,21 +382,32 @@ void zmpd_monitor_advance(zmpd_monitor *m, int64_t now)
         m->next_diag_ns = now + NS;
         return;
     }
-    if (now < m->next_tick_ns - MAX_TIMER_LAG_NS) {   /* clock went back */
+    if (now < m->next_diag_ns - NS - MAX_TIMER_LAG_NS) {   /* clock went back */
         m->next_tick_ns = now + m->period_ns;
         m->next_diag_ns = now + NS;
+        for (int i = 0; i < ZMPD_IN_COUNT; i++)
+            if (m->sup.last_ns[i] > now)
+                m->sup.last_ns[i] = now;
     }
     if (now - m->next_tick_ns > MAX_TIMER_LAG_NS)
         m->next_tick_ns = now;
-    while (m->next_tick_ns <= now) {
-        tick(m, m->next_tick_ns);
-        m->next_tick_ns += m->period_ns;
-    }
     if (now - m->next_diag_ns > MAX_TIMER_LAG_NS)
         m->next_diag_ns = now;
-    while (m->next_diag_ns <= now) {
-        send_diag(m, m->next_diag_ns);
-        m->next_diag_ns += NS;
+    for (;;) {
+        const int64_t t = zmpd_monitor_next_event(m);
+        if (t > now)
+            break;
+        /* Far behind (a pause in a log, a clock step): run the event now
+         * rather than every missed period since. */
+        const int64_t at = now - t > MAX_TIMER_LAG_NS ? now : t;
+        if (t == next_deadline(m)) {
+            supervise(m, at);
+        } else if (t == m->next_diag_ns) {
+            send_diag(m, at);
+            m->next_diag_ns = at + NS;
+        } else {
+            missing_status(m, at);
+        }
     }
 }
 

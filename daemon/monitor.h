@@ -69,9 +69,12 @@ int zmpd_monitor_init(zmpd_monitor *m, const zmpd_config *c,
 void zmpd_monitor_set_model(zmpd_monitor *m, const zmpd_model *model);
 /* One received frame (any id, error frames too), at f->t_ns. */
 void zmpd_monitor_frame(zmpd_monitor *m, const zmpd_frame *f);
-/* Run the supervision ticks (IMU period) and the 1 Hz ZMP_DIAG due up to
- * now.  Called before every frame and by the live loop's timer. */
+/* Run the timed events due up to now (see zmpd_monitor_next_event).
+ * Called before every frame and by the live loop's timer. */
 void zmpd_monitor_advance(zmpd_monitor *m, int64_t now_ns);
+/* Time of the next timed event (staleness deadline, DEGRADED status while
+ * the IMU is missing, ZMP_DIAG); INT64_MAX before the first advance. */
+int64_t zmpd_monitor_next_event(const zmpd_monitor *m);
 /* Events outside the frames themselves. */
 void zmpd_monitor_kernel_drops(zmpd_monitor *m, int64_t now_ns, uint32_t n);
 void zmpd_monitor_link_lost(zmpd_monitor *m, int64_t now_ns, int err);

@@ -331,8 +331,8 @@ static void test_out_of_range(void **state)
     assert_int_equal(count_id(&x->out, ID_STATUS), count_in(x, 0x100));
 }
 
-/* IMU lost: DEGRADED within 3 cycle times (plus one supervision tick) of
- * the last frame, no correction while degraded, back when IMU returns. */
+/* IMU lost: DEGRADED as soon as 3 cycle times have passed since the last
+ * frame, no correction while degraded, back when IMU returns. */
 static void test_stale_degraded_recovery(void **state)
 {
     fixture *x = *state;
@@ -366,8 +366,8 @@ static void test_stale_degraded_recovery(void **state)
             assert_int_equal(corr_of(f).active, 0);
     }
     assert_true(first_degraded > 0);
-    assert_true(first_degraded - last_imu <= 3 * 10 * MS + 10 * MS);
-    assert_true(first_degraded - last_imu > 3 * 10 * MS);
+    /* At the exact deadline: more than 3 cycle times after the last frame. */
+    assert_true(first_degraded - last_imu == 3 * 10 * MS + 1);
     assert_true(first_back >= gap_to && first_back < gap_to + 10 * MS);
     /* Statuses kept coming from the supervision timer, one per period. */
     int timer_statuses = 0;
@@ -398,8 +398,11 @@ static void test_speed_outside_tables(void **state)
 {
     fixture *x = *state;
     for (int i = 0; i < x->n_in; i++)
-        if (x->in[i].id == 0x102)
+        if (x->in[i].id == 0x102) {
+            const int64_t t = x->in[i].t_ns;
             zsim_speed(60.0, zmpd_e2e_counter(x->in[i].data), &x->in[i]);   /* grid ends at 45 */
+            x->in[i].t_ns = t;
+        }
     run_all(x);
     for (int i = 0; i < x->out.n; i++) {
         if (x->out.f[i].id == ID_STATUS)
@@ -461,6 +464,31 @@ static void test_tx_overrun_counted(void **state)
     assert_true(found);
 }
 
+/* Time that jumps -- to 1970, an hour ahead, back again -- ends each
+ * catch-up quickly and leaves the pipeline working. */
+static void test_time_jumps(void **state)
+{
+    fixture *x = *state;
+    const int64_t hour = 3600LL * 1000000000LL;
+    for (int i = 0; i < x->n_in; i++) {
+        if (i >= 300 && i < 310)
+            x->in[i].t_ns = (int64_t)i * MS;          /* back to 1970 */
+        else if (i >= 600 && i < 700)
+            x->in[i].t_ns += hour;                    /* an hour ahead */
+        else if (i >= 900 && i < 905)
+            x->in[i].t_ns = INT64_MAX / 2;            /* far future */
+    }
+    run_all(x);
+    assert_true(x->out.n < 4 * x->n_in);
+    /* The end of the run is ordinary again: statuses with a live state. */
+    const zmpd_frame *f = NULL;
+    for (int i = x->out.n - 1; i >= 0 && !f; i--)
+        if (x->out.f[i].id == ID_STATUS)
+            f = &x->out.f[i];
+    assert_non_null(f);
+    assert_int_not_equal(status_of(f).state, ZMPD_STATE_DEGRADED);
+}
+
 /* Monitor-only strategy warns but never corrects. */
 static void test_strategy_none(void **state)
 {
@@ -491,6 +519,7 @@ int main(void)
         T(test_speed_outside_tables),
         T(test_error_frames_and_diag),
         T(test_tx_overrun_counted),
+        T(test_time_jumps),
         T(test_strategy_none),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

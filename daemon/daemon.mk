@@ -151,7 +151,7 @@ FUZZ_SECONDS ?= 60
 FUZZ_CC ?= clang
 FUZZ_DIR := build/fuzz
 FUZZ_FLAGS := -std=c11 -g -O1 -fsanitize=address,undefined,fuzzer -fno-sanitize-recover=undefined -Ilib -Idaemon -I$(FUZZ_DIR)/gen
-FUZZ_TARGETS := fuzz_logline fuzz_frame
+FUZZ_TARGETS := fuzz_logline fuzz_frame fuzz_monitor
 
 $(FUZZ_DIR)/gen/zmp_dbc.c: $(DBC) dbc/gen_masks.py
 	@mkdir -p $(@D)
@@ -162,6 +162,10 @@ $(FUZZ_DIR)/fuzz_logline: tests/fuzz/fuzz_logline.c daemon/bus.c daemon/e2e.c da
 	$(FUZZ_CC) $(FUZZ_FLAGS) -o $@ $^
 $(FUZZ_DIR)/fuzz_frame: tests/fuzz/fuzz_frame.c daemon/frames.c daemon/e2e.c $(FUZZ_DIR)/gen/zmp_dbc.c
 	$(FUZZ_CC) $(FUZZ_FLAGS) -o $@ $^ -lm
+
+FUZZ_ZMPD_SRC := daemon/frames.c daemon/e2e.c daemon/log.c daemon/config.c daemon/monitor.c
+$(FUZZ_DIR)/fuzz_monitor: tests/fuzz/fuzz_monitor.c $(FUZZ_ZMPD_SRC) $(FUZZ_DIR)/gen/zmp_dbc.c $(LIB_SRC)
+	$(FUZZ_CC) $(FUZZ_FLAGS) -DZMP_SRCDIR=\"$(CURDIR)\" -o $@ $^ $(INIH_LIBS) -lm
 
 .PHONY: fuzz
 fuzz: $(addprefix $(FUZZ_DIR)/,$(FUZZ_TARGETS))

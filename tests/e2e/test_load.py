@@ -7,7 +7,7 @@ import time
 
 from helpers import DEGRADED, paper_config, record
 
-import rawcan
+from zmptools import rawcan
 from zmptools.dbc import Codec
 
 SECONDS = 10.0

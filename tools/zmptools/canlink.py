@@ -1,11 +1,14 @@
-"""The vehicle's side of the bus: python-can on SocketCAN, frames encoded and
-checked through dbc.Codec.  Receives only zmpd's outputs (kernel filters)."""
+"""The vehicle's side of the bus for the closed-loop plant and the lockstep
+replay: a CAN_RAW socket, frames encoded and checked through dbc.Codec.
+Receives only zmpd's outputs (kernel filters)."""
 from __future__ import annotations
 
+import errno
+import select
+import socket
 import time
 
-import can
-
+from . import rawcan
 from .dbc import Codec, counter_of, crc_ok
 
 OUTPUTS = ("ZMP_STATUS", "ZMP_CORRECTION", "ZMP_DIAG")
@@ -19,6 +22,10 @@ class Received:
 
 
 class Link:
+    """zmpd's side of the bus as the vehicle sees it: frames out by name or
+    raw, zmpd's frames in (kernel-filtered, Crc-checked, decoded), each with
+    its kernel receive timestamp (CLOCK_REALTIME, seconds)."""
+
     def __init__(self, iface: str, codec: Codec | None = None, names=OUTPUTS):
         self.codec = codec or Codec()
         self.iface = iface
@@ -27,12 +34,10 @@ class Link:
         self.open()
 
     def open(self) -> None:
-        self.bus = can.Bus(interface="socketcan", channel=self.iface,
-                           can_filters=[{"can_id": i, "can_mask": 0x7FF,
-                                         "extended": False} for i in self.ids])
+        self.sock = rawcan.open_raw(self.iface, tuple(self.ids))
 
     def close(self) -> None:
-        self.bus.shutdown()
+        self.sock.close()
 
     def reopen(self) -> None:
         self.close()
@@ -45,25 +50,34 @@ class Link:
         return counter_of(data)
 
     def send_raw(self, fid: int, data: bytes) -> None:
-        self.bus.send(can.Message(arbitration_id=fid, data=data, is_extended_id=False))
+        while True:
+            try:
+                self.sock.send(rawcan.pack(fid, data))
+                return
+            except OSError as e:
+                if e.errno != errno.ENOBUFS:
+                    raise
+                select.select([], [self.sock], [], 0.01)
 
     def recv(self, timeout: float) -> Received | None:
         """Next frame of zmpd with a good Crc, or None after timeout."""
         deadline = time.monotonic() + timeout
         while True:
-            left = deadline - time.monotonic()
-            m = self.bus.recv(timeout=max(0.0, left))
-            if m is None:
-                return None
-            name = self.ids.get(m.arbitration_id)
-            data = bytes(m.data)
-            if name is None or m.is_error_frame:
+            r = rawcan.recv(self.sock, socket.MSG_DONTWAIT)
+            if r is None:
+                left = deadline - time.monotonic()
+                if left <= 0 or not select.select([self.sock], [], [], left)[0]:
+                    return None
                 continue
-            if not crc_ok(m.arbitration_id, data):
+            fid, data, ts, _ = r
+            name = self.ids.get(fid)
+            if name is None or len(data) != 8:
+                continue
+            if not crc_ok(fid, data):
                 self.bad_crc += 1
                 continue
-            _, sig = self.codec.decode(m.arbitration_id, data)
-            return Received(name, sig, m.timestamp, data)
+            _, sig = self.codec.decode(fid, data)
+            return Received(name, sig, ts * 1e-9, data)
 
     def drain(self) -> list[Received]:
         out = []

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 from . import lib as z
 from .canlink import Link
-from .dbc import Codec
+from .dbc import Codec, counter_of
 from .pacing import Pacer
 from .scenario import Scenario, add_scenario_args
 
@@ -124,6 +124,11 @@ def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = Tr
             pacer = Pacer(rebase_s=2 * scn.dt * pace)
         for k in range(scn.ticks()):
             t = k * scn.dt
+            if pacer and mode == "realtime":
+                pacer.wait(t)
+                for r in link.drain():
+                    corr_active, corr_req, last_status = _take(out, r, corr_active,
+                                                               corr_req, last_status)
             driver = z.profile_eval(scn.profile, t)
             applied = correction and corr_active
             steer = corr_req if applied else driver
@@ -131,19 +136,15 @@ def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = Tr
             imu = plant.imu(steer)
             e = first_noise if k == 0 else next(noise)
             imu = tuple(a + b for a, b in zip(imu, e))
-            if pacer:
-                pacer.wait(t * (pace if mode == "lockstep" else 1.0))
-            if mode == "realtime":
-                for r in link.drain():
-                    corr_active, corr_req, last_status = _take(out, r, corr_active,
-                                                               corr_req, last_status)
+            # encoded before the deadline: at it, only the sends remain
+            frames = [link.codec.encode(name, sig) for name, sig in scn.tick_signals(k, steer, imu)]
+            if pacer and mode == "lockstep":
+                pacer.wait(t * pace)
             t_send = time.monotonic()
             t_wall = time.time()
-            imu_ctr = None
-            for name, sig in scn.tick_signals(k, steer, imu):
-                c = link.send(name, sig)
-                if name == "IMU":
-                    imu_ctr = c
+            for fid, data in frames:
+                link.send_raw(fid, data)
+            imu_ctr = counter_of(frames[-1][1])
             if pacer:
                 pacer.sent(t * (pace if mode == "lockstep" else 1.0))
             status = None

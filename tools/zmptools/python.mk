@@ -6,20 +6,24 @@
 #   make bench-latency  IMU -> ZMP_STATUS latency, zmpd against a bare C echo
 #   make demo           deps, build, vcan, zmpd + closed-loop plant, fig6.png
 #
-# The tools load the library the checks build: ZMP_LIB points them at it.
-# With SANITIZE=1 that library needs the ASan runtime first in the process.
+# The tools load the plain build of the library (ZMP_LIB): with SANITIZE=1
+# zmpd and the C tests are the sanitized ones, while Python loading an ASan
+# library would need the runtime preloaded into the interpreter (matplotlib
+# does not survive that).
 
 ZMP_ECHO    := $(O)/bin/zmp-echo
 VCAN_RUN    := $(CURDIR)/tools/vcan-run
 E2E_DIR     := $(O)/e2e
 DEMO_DIR    := $(O)/demo
 E2E_TIMEOUT ?= 1500
+PY_LIB      := build/lib/libzmp.so
 
-PY_ENV := PYTHONDONTWRITEBYTECODE=1 PYTHONPATH=$(CURDIR)/tools ZMP_LIB=$(abspath $(LIBZMP_SO))
-VCAN_ENV :=
-ifeq ($(SANITIZE),1)
-PY_ENV += LD_PRELOAD=$(shell $(CC) -print-file-name=libasan.so) ASAN_OPTIONS=detect_leaks=0
-VCAN_ENV += --env LD_PRELOAD
+PY_ENV := PYTHONDONTWRITEBYTECODE=1 PYTHONPATH=$(CURDIR)/tools ZMP_LIB=$(CURDIR)/$(PY_LIB)
+
+ifneq ($(PY_LIB),$(LIBZMP_SO))
+.PHONY: $(PY_LIB)
+$(PY_LIB):
+	$(MAKE) --no-print-directory SANITIZE=0 O=build $(PY_LIB)
 endif
 
 BUILD_TARGETS += $(ZMP_ECHO)
@@ -33,17 +37,17 @@ $(ZMP_ECHO): $(O)/obj/tools/echo/echo.o
 .PHONY: check-python check-e2e bench-latency demo
 
 # pytest's exit status 5 (nothing collected) is a failure like any other.
-check-python: $(LIBZMP_SO)
+check-python: $(PY_LIB)
 	@$(PY_ENV) $(PYTHON) -m pytest -q -p no:cacheprovider tests/python; rc=$$?; \
 	[ $$rc -eq 5 ] && echo "check-python: no tests collected" >&2; exit $$rc
 
 # ZMP_E2E_REQUIRE turns "no vcan" from a skip into a failure: make check must
 # not pass without having run them.
-check-e2e: $(ZMPD) $(ZMP_CLI) $(LIBZMP_SO) $(ZMP_ECHO)
+check-e2e: $(ZMPD) $(ZMP_CLI) $(PY_LIB) $(ZMP_ECHO)
 	@mkdir -p $(E2E_DIR); rm -f $(E2E_DIR)/e2e-metrics.jsonl; \
 	t0=$$(date +%s.%N); \
 	$(PY_ENV) ZMP_E2E_REQUIRE=1 ZMP_ZMPD=$(abspath $(ZMPD)) ZMP_CLI=$(abspath $(ZMP_CLI)) \
-	  $(VCAN_RUN) $(VCAN_ENV) --timeout $(E2E_TIMEOUT) --results $(E2E_DIR) -- \
+	  $(VCAN_RUN) --timeout $(E2E_TIMEOUT) --results $(E2E_DIR) -- \
 	  $(PYTHON) -m pytest -q -p no:cacheprovider -rs tests/e2e; rc=$$?; \
 	t1=$$(date +%s.%N); \
 	[ $$rc -eq 5 ] && echo "check-e2e: no tests collected" >&2; \
@@ -51,9 +55,9 @@ check-e2e: $(ZMPD) $(ZMP_CLI) $(LIBZMP_SO) $(ZMP_ECHO)
 	[ -f $(E2E_DIR)/e2e-metrics.jsonl ] && sed 's/^/check-e2e: /' $(E2E_DIR)/e2e-metrics.jsonl; \
 	exit $$rc
 
-bench-latency: $(ZMPD) $(LIBZMP_SO) $(ZMP_ECHO)
+bench-latency: $(ZMPD) $(PY_LIB) $(ZMP_ECHO)
 	@mkdir -p $(O)/bench
-	$(PY_ENV) $(VCAN_RUN) $(VCAN_ENV) --timeout 900 --results $(O)/bench -- \
+	$(PY_ENV) $(VCAN_RUN) --timeout 900 --results $(O)/bench -- \
 	  $(PYTHON) -m zmptools.latency --zmpd $(abspath $(ZMPD)) --echo $(abspath $(ZMP_ECHO))
 
 # One command on a fresh machine.  deps first, on its own: the build needs
@@ -61,9 +65,9 @@ bench-latency: $(ZMPD) $(LIBZMP_SO) $(ZMP_ECHO)
 # on the host after the VM is gone (matplotlib is slow under emulation).
 demo:
 	bash tools/deps.sh
-	$(MAKE) --no-print-directory $(ZMPD) $(LIBZMP_SO)
+	$(MAKE) --no-print-directory $(ZMPD) $(PY_LIB)
 	@mkdir -p $(DEMO_DIR)
-	$(PY_ENV) $(VCAN_RUN) $(VCAN_ENV) --timeout 600 --results $(DEMO_DIR) -- \
+	$(PY_ENV) $(VCAN_RUN) --timeout 600 --results $(DEMO_DIR) -- \
 	  $(PYTHON) -m zmptools.demo --zmpd $(abspath $(ZMPD)) --out $(abspath $(DEMO_DIR))
 	$(PY_ENV) MPLBACKEND=Agg $(PYTHON) -m zmptools.plot $(DEMO_DIR)/with.csv $(DEMO_DIR)/without.csv \
 	  --labels "with zmpd's correction,corrections ignored" -o $(DEMO_DIR)/fig6.png \

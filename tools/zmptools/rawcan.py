@@ -1,5 +1,6 @@
-"""Bare CAN_RAW sockets for the load test and the latency bench, where
-python-can's per-frame cost would be what is measured."""
+"""Bare CAN_RAW sockets, for where python-can's per-frame cost would be
+what is measured or would eat the tick: the load test, and the plant's
+lockstep link (under emulation python-can costs milliseconds a frame)."""
 from __future__ import annotations
 
 import socket

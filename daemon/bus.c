@@ -83,7 +83,8 @@ int zmpd_can_open(zmpd_can *c)
      * burst of a saturated bus while the loop serves a timer, and for our
      * answers when the interface queue is busy. */
     int rcvbuf = ZMPD_CAN_RCVBUF, sndbuf = ZMPD_CAN_SNDBUF;
-    (void)setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
+    if (setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &rcvbuf, sizeof rcvbuf) < 0)
+        (void)setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
     (void)setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
     struct sockaddr_can addr;
     memset(&addr, 0, sizeof addr);
@@ -95,6 +96,7 @@ int zmpd_can_open(zmpd_can *c)
     }
     c->fd = fd;
     c->ovfl_last = 0;
+    c->rx_n = c->rx_i = 0;
     return 0;
 fail:
     close(fd);
@@ -106,6 +108,48 @@ void zmpd_can_close(zmpd_can *c)
     if (c->fd >= 0)
         close(c->fd);
     c->fd = -1;
+    c->rx_n = c->rx_i = 0;
+}
+
+#define CTRL_LEN (CMSG_SPACE(sizeof(struct timespec)) + CMSG_SPACE(sizeof(uint32_t)))
+
+typedef struct rx_batch {
+    struct can_frame frame[ZMPD_CAN_RX_BATCH];
+    struct iovec iov[ZMPD_CAN_RX_BATCH];
+    struct mmsghdr msg[ZMPD_CAN_RX_BATCH];
+    _Alignas(struct cmsghdr) char ctrl[ZMPD_CAN_RX_BATCH][CTRL_LEN];
+} rx_batch;
+
+_Static_assert(sizeof(rx_batch) <= sizeof(((zmpd_can *)0)->rx_space),
+               "zmpd_can.rx_space holds a receive batch");
+
+static rx_batch *batch_of(zmpd_can *c)
+{
+    return (rx_batch *)(void *)c->rx_space;
+}
+
+/* One batch from the kernel: 0 frames (would block) or some, or -errno. */
+static int can_fill(zmpd_can *c)
+{
+    rx_batch *b = batch_of(c);
+    for (int i = 0; i < ZMPD_CAN_RX_BATCH; i++) {
+        b->iov[i].iov_base = &b->frame[i];
+        b->iov[i].iov_len = sizeof b->frame[i];
+        memset(&b->msg[i], 0, sizeof b->msg[i]);
+        b->msg[i].msg_hdr.msg_iov = &b->iov[i];
+        b->msg[i].msg_hdr.msg_iovlen = 1;
+        b->msg[i].msg_hdr.msg_control = b->ctrl[i];
+        b->msg[i].msg_hdr.msg_controllen = CTRL_LEN;
+    }
+    int n;
+    do
+        n = recvmmsg(c->fd, b->msg, ZMPD_CAN_RX_BATCH, MSG_DONTWAIT, NULL);
+    while (n < 0 && errno == EINTR);
+    if (n < 0)
+        return (errno == EAGAIN || errno == EWOULDBLOCK) ? 0 : -errno;
+    c->rx_n = n;
+    c->rx_i = 0;
+    return n;
 }
 
 int zmpd_can_read(void *ctx, zmpd_frame *f)
@@ -113,68 +157,59 @@ int zmpd_can_read(void *ctx, zmpd_frame *f)
     zmpd_can *c = ctx;
     if (c->fd < 0)
         return -EBADF;
-    struct can_frame cf;
-    struct iovec iov = { .iov_base = &cf, .iov_len = sizeof cf };
-    union {
-        char buf[CMSG_SPACE(sizeof(struct timespec)) + CMSG_SPACE(sizeof(uint32_t))];
-        struct cmsghdr align;
-    } ctrl;
-    struct msghdr msg;
-    memset(&msg, 0, sizeof msg);
-    msg.msg_iov = &iov;
-    msg.msg_iovlen = 1;
-    msg.msg_control = ctrl.buf;
-    msg.msg_controllen = sizeof ctrl.buf;
-
-    ssize_t n;
-    do
-        n = recvmsg(c->fd, &msg, MSG_DONTWAIT);
-    while (n < 0 && errno == EINTR);
-    if (n < 0)
-        return (errno == EAGAIN || errno == EWOULDBLOCK) ? 0 : -errno;
-    if ((size_t)n < sizeof cf)
-        return 0;   /* not a classical frame: CAN FD is off, so never seen */
-
-    int64_t t = -1;
-    for (struct cmsghdr *cm = CMSG_FIRSTHDR(&msg); cm; cm = CMSG_NXTHDR(&msg, cm)) {
-        if (cm->cmsg_level != SOL_SOCKET)
-            continue;
-        if (cm->cmsg_type == SCM_TIMESTAMPNS &&
-            cm->cmsg_len >= CMSG_LEN(sizeof(struct timespec))) {
-            struct timespec ts;
-            memcpy(&ts, CMSG_DATA(cm), sizeof ts);
-            t = (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
-        } else if (cm->cmsg_type == SO_RXQ_OVFL &&
-                   cm->cmsg_len >= CMSG_LEN(sizeof(uint32_t))) {
-            uint32_t ovfl;
-            memcpy(&ovfl, CMSG_DATA(cm), sizeof ovfl);
-            /* The kernel's count is cumulative per socket and wraps. */
-            c->drops += (uint32_t)(ovfl - c->ovfl_last);
-            c->ovfl_last = ovfl;
+    for (;;) {
+        if (c->rx_i >= c->rx_n) {
+            int r = can_fill(c);
+            if (r <= 0)
+                return r;
         }
+        rx_batch *b = batch_of(c);
+        const int i = c->rx_i++;
+        struct msghdr *msg = &b->msg[i].msg_hdr;
+        if (b->msg[i].msg_len < sizeof(struct can_frame))
+            continue;   /* not a classical frame: CAN FD is off, so never seen */
+        const struct can_frame *cf = &b->frame[i];
+        int64_t t = -1;
+        for (struct cmsghdr *cm = CMSG_FIRSTHDR(msg); cm; cm = CMSG_NXTHDR(msg, cm)) {
+            if (cm->cmsg_level != SOL_SOCKET)
+                continue;
+            if (cm->cmsg_type == SCM_TIMESTAMPNS &&
+                cm->cmsg_len >= CMSG_LEN(sizeof(struct timespec))) {
+                struct timespec ts;
+                memcpy(&ts, CMSG_DATA(cm), sizeof ts);
+                t = (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+            } else if (cm->cmsg_type == SO_RXQ_OVFL &&
+                       cm->cmsg_len >= CMSG_LEN(sizeof(uint32_t))) {
+                uint32_t ovfl;
+                memcpy(&ovfl, CMSG_DATA(cm), sizeof ovfl);
+                /* The kernel's count is cumulative per socket and wraps. */
+                c->drops += (uint32_t)(ovfl - c->ovfl_last);
+                c->ovfl_last = ovfl;
+            }
+        }
+        if (t < 0) {
+            struct timespec ts;
+            clock_gettime(CLOCK_REALTIME, &ts);
+            t = (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+        }
+        f->t_ns = t;
+        f->flags = 0;
+        if (cf->can_id & CAN_ERR_FLAG) {
+            f->flags |= ZMPD_FRAME_ERR;
+            f->id = cf->can_id & CAN_ERR_MASK;
+        } else if (cf->can_id & CAN_EFF_FLAG) {
+            f->flags |= ZMPD_FRAME_EFF;
+            f->id = cf->can_id & CAN_EFF_MASK;
+        } else {
+            f->id = cf->can_id & CAN_SFF_MASK;
+        }
+        if (cf->can_id & CAN_RTR_FLAG)
+            f->flags |= ZMPD_FRAME_RTR;
+        f->len = cf->len > 8 ? 8 : cf->len;
+        memcpy(f->data, cf->data, 8);
+        c->rx_frames++;
+        return 1;
     }
-    if (t < 0) {
-        struct timespec ts;
-        clock_gettime(CLOCK_REALTIME, &ts);
-        t = (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
-    }
-    f->t_ns = t;
-    f->flags = 0;
-    if (cf.can_id & CAN_ERR_FLAG) {
-        f->flags |= ZMPD_FRAME_ERR;
-        f->id = cf.can_id & CAN_ERR_MASK;
-    } else if (cf.can_id & CAN_EFF_FLAG) {
-        f->flags |= ZMPD_FRAME_EFF;
-        f->id = cf.can_id & CAN_EFF_MASK;
-    } else {
-        f->id = cf.can_id & CAN_SFF_MASK;
-    }
-    if (cf.can_id & CAN_RTR_FLAG)
-        f->flags |= ZMPD_FRAME_RTR;
-    f->len = cf.len > 8 ? 8 : cf.len;
-    memcpy(f->data, cf.data, 8);
-    c->rx_frames++;
-    return 1;
 }
 
 int zmpd_can_write(void *ctx, const zmpd_frame *f)

@@ -33,6 +33,12 @@
 #ifndef ZMPD_CAN_SNDBUF
 #define ZMPD_CAN_SNDBUF (256 << 10)
 #endif
+/* Frames taken from the kernel per recvmmsg(): one system call for a burst
+ * instead of one per frame, which is what a busy (or emulated) machine
+ * pays most for. */
+#ifndef ZMPD_CAN_RX_BATCH
+#define ZMPD_CAN_RX_BATCH 32
+#endif
 #ifndef ZMPD_CAN_MAX_FILTERS
 #define ZMPD_CAN_MAX_FILTERS 8
 #endif
@@ -60,6 +66,10 @@ typedef struct zmpd_can {
     uint32_t ovfl_last;            /* last SO_RXQ_OVFL value seen */
     uint64_t drops;                /* kernel drops since open, cumulative */
     uint64_t rx_frames, tx_frames;
+    /* Receive batch: frames read ahead, handed out one at a time.  The
+     * kernel structures live in bus.c; this is their room. */
+    int rx_n, rx_i;
+    _Alignas(16) unsigned char rx_space[ZMPD_CAN_RX_BATCH * 192];
 } zmpd_can;
 
 /* Set up (no socket yet): interface name and the input ids to filter on. */

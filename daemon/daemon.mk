@@ -69,7 +69,7 @@ ZMPD_TEST_CFLAGS := -I$(ZMPD_GEN) -I$(ZMPD_GEN)/vehicle -Idaemon -Itests/daemon 
     -DZMP_SRCDIR=\"$(CURDIR)\"
 # The live loop's socket calls, replaced by the tests' fakes.
 ZMPD_WRAP := -Wl,--wrap=socket,--wrap=bind,--wrap=setsockopt,--wrap=ioctl \
-    -Wl,--wrap=if_nametoindex,--wrap=recvmsg,--wrap=send
+    -Wl,--wrap=if_nametoindex,--wrap=recvmmsg,--wrap=send
 
 ZMPD_TEST_OBJ := $(O)/obj/tests/daemon/test_frames.o $(O)/obj/tests/daemon/test_zmpd.o \
     $(O)/obj/tests/daemon/test_pipeline.o $(O)/obj/tests/daemon/simlog.o \

@@ -1,7 +1,7 @@
 /*
  * test_zmpd.c - the live loop with its socket calls replaced at link time
- * (-Wl,--wrap=socket,bind,setsockopt,ioctl,if_nametoindex,recvmsg,send):
- * opening and filtering, the frame path from recvmsg to send, kernel drop
+ * (-Wl,--wrap=socket,bind,setsockopt,ioctl,if_nametoindex,recvmmsg,send):
+ * opening and filtering, the frame path from recvmmsg to send, kernel drop
  * counts, interface loss and return, a missing CAN stack, SIGHUP reload,
  * SIGUSR1 and SIGTERM, and staleness seen from the timer.
  */
@@ -126,20 +126,9 @@ int __wrap_bind(int fd, const struct sockaddr *a, socklen_t len)
     return 0;
 }
 
-ssize_t __wrap_recvmsg(int fd, struct msghdr *msg, int flags);
-ssize_t __wrap_recvmsg(int fd, struct msghdr *msg, int flags)
+/* One queued frame into one message, as the kernel fills it. */
+static ssize_t fill_msg(struct msghdr *msg, const rx_item *it)
 {
-    (void)flags;
-    assert_int_equal(fd, k.fd);
-    if (k.rx_head == k.rx_tail) {
-        errno = EAGAIN;
-        return -1;
-    }
-    const rx_item *it = &k.rx[k.rx_head++];
-    if (it->err) {
-        errno = it->err;
-        return -1;
-    }
     struct can_frame cf;
     memset(&cf, 0, sizeof cf);
     cf.can_id = it->f.id;
@@ -165,6 +154,38 @@ ssize_t __wrap_recvmsg(int fd, struct msghdr *msg, int flags)
     memcpy(CMSG_DATA(cm), &it->ovfl, sizeof it->ovfl);
     msg->msg_controllen = CMSG_SPACE(sizeof ts) + CMSG_SPACE(sizeof(uint32_t));
     return (ssize_t)sizeof cf;
+}
+
+/* Frames up to the next queued error; the error itself when it is first,
+ * like a socket whose sk_err is set behind some queued frames. */
+int __wrap_recvmmsg(int fd, struct mmsghdr *vec, unsigned vlen, int flags,
+                    struct timespec *timeout);
+int __wrap_recvmmsg(int fd, struct mmsghdr *vec, unsigned vlen, int flags,
+                    struct timespec *timeout)
+{
+    (void)flags;
+    assert_null(timeout);
+    assert_int_equal(fd, k.fd);
+    unsigned n = 0;
+    while (n < vlen && k.rx_head != k.rx_tail) {
+        const rx_item *it = &k.rx[k.rx_head];
+        if (it->err) {
+            if (n == 0) {
+                k.rx_head++;
+                errno = it->err;
+                return -1;
+            }
+            break;
+        }
+        vec[n].msg_len = (unsigned)fill_msg(&vec[n].msg_hdr, it);
+        k.rx_head++;
+        n++;
+    }
+    if (n == 0) {
+        errno = EAGAIN;
+        return -1;
+    }
+    return (int)n;
 }
 
 ssize_t __wrap_send(int fd, const void *buf, size_t len, int flags);
@@ -314,7 +335,7 @@ static void test_socket_setup(void **state)
     assert_true(k.timestamps && k.rxq_ovfl && k.bound);
 }
 
-/* recvmsg -> decode -> observer -> guard -> send, with the kernel's
+/* recvmmsg -> decode -> observer -> guard -> send, with the kernel's
  * timestamps driving the pipeline's clock. */
 static void test_frame_path(void **state)
 {

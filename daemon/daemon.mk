@@ -115,12 +115,14 @@ ZMPD_GOLDEN_ARGS := --vehicle vehicles/gmc2500-1989.ini --config $(ZMPD_GOLDEN)/
 check-daemon: $(ZMPD_TESTS) check-daemon-golden check-daemon-cli
 	@set -e; for t in $(ZMPD_TESTS); do echo "== $$t"; $$t; done
 
-check-daemon-golden: $(ZMPD)
+check-daemon-golden: $(ZMPD) $(ZMP_CLI)
 	@echo "== golden replay $(ZMPD_GOLDEN)/return.log"
 	@mkdir -p $(ZMPD_TEST_DIR)
 	$(ZMPD) $(ZMPD_GOLDEN_ARGS) --replay $(ZMPD_GOLDEN)/return.log \
 	    -o $(ZMPD_TEST_DIR)/return.out 2>$(ZMPD_TEST_DIR)/return.err
 	diff -u $(ZMPD_GOLDEN)/return.expected $(ZMPD_TEST_DIR)/return.out
+	$(PYTHON) $(ZMPD_GOLDEN)/check_trigger.py $(ZMP_CLI) $(ZMPD_TEST_DIR)/return.out \
+	    $(ZMPD_GOLDEN)/return.log vehicles/gmc2500-1989.ini 0.4
 
 # The command line: help, version, and exit status 2 for usage errors.
 check-daemon-cli: $(ZMPD)

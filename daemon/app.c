@@ -147,7 +147,7 @@ static void link_lost(zmpd_app *a, int err)
     zmpd_can_close(&a->can);
     a->link_up = 0;
     a->last_open_err = 0;
-    zmpd_monitor_link_lost(&a->mon, a->clock(), err);
+    zmpd_monitor_link_lost(&a->mon, err);
     arm(a->retry_fd, 1000000000, 1000000000);
 }
 

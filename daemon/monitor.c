@@ -156,16 +156,22 @@ static const char *missing_inputs(const zmpd_monitor *m)
 }
 
 /* ---- the IMU sample ------------------------------------------------------ */
+/* An IMU sample zmpd cannot assess is still answered, as DEGRADED. */
+static void degraded_sample(zmpd_monitor *m, int64_t t, const char *why)
+{
+    m->total.degraded_imu++;
+    degrade(m, t, why);
+    zmpd_status_msg st = degraded_status(m);
+    send_status(m, &st, t);
+}
+
 static void on_imu(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
 {
     const zmpd_model *md = m->model;
     m->total.imu++;
     m->imu_counter = d->counter;
     if (!zmpd_supervisor_required_ok(&m->sup)) {
-        m->total.degraded_imu++;
-        degrade(m, t_ns, missing_inputs(m));
-        zmpd_status_msg st = degraded_status(m);
-        send_status(m, &st, t_ns);
+        degraded_sample(m, t_ns, missing_inputs(m));
         return;
     }
     const int have_roll = (m->sup.have & (1u << ZMPD_IN_ATTITUDE)) != 0;
@@ -175,10 +181,7 @@ static void on_imu(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
     zmp_speed_pos pos;
     if (zmp_table_locate(&md->table, m->speed, &pos) != ZMP_OK ||
         zmp_observer_step(&md->gains, &m->obs, m->speed, u, z, have_roll) != ZMP_OK) {
-        m->total.degraded_imu++;
-        degrade(m, t_ns, "speed outside the tables");
-        zmpd_status_msg st = degraded_status(m);
-        send_status(m, &st, t_ns);
+        degraded_sample(m, t_ns, "speed outside the tables");
         return;
     }
 
@@ -200,10 +203,7 @@ static void on_imu(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
     zmp_guard_out out;
     if (zmp_guard_step(&m->guard, t, y_prev, m->steer, &out) != ZMP_OK) {
         /* Non-finite numbers from the estimate: do not act on them. */
-        m->total.degraded_imu++;
-        degrade(m, t_ns, "estimate not finite");
-        zmpd_status_msg st = degraded_status(m);
-        send_status(m, &st, t_ns);
+        degraded_sample(m, t_ns, "estimate not finite");
         return;
     }
     if (out.triggered) {
@@ -421,13 +421,12 @@ void zmpd_monitor_kernel_drops(zmpd_monitor *m, int64_t now, uint32_t n)
                      "kernel dropped %u received frames (receive queue full)", n);
 }
 
-void zmpd_monitor_link_lost(zmpd_monitor *m, int64_t now, int err)
+void zmpd_monitor_link_lost(zmpd_monitor *m, int err)
 {
     m->total.link_losses++;
     m->interval.bus_errors++;
     zmpd_log(ZMPD_LOG_WARNING, "interface %s lost: %s; retrying every second",
              m->cfg->interface, strerror(err < 0 ? -err : err));
-    (void)now;
 }
 
 int zmpd_monitor_init(zmpd_monitor *m, const zmpd_config *c,

@@ -77,7 +77,7 @@ void zmpd_monitor_advance(zmpd_monitor *m, int64_t now_ns);
 int64_t zmpd_monitor_next_event(const zmpd_monitor *m);
 /* Events outside the frames themselves. */
 void zmpd_monitor_kernel_drops(zmpd_monitor *m, int64_t now_ns, uint32_t n);
-void zmpd_monitor_link_lost(zmpd_monitor *m, int64_t now_ns, int err);
+void zmpd_monitor_link_lost(zmpd_monitor *m, int err);
 void zmpd_monitor_log_stats(const zmpd_monitor *m);
 
 #endif /* ZMPD_MONITOR_H */

@@ -35,11 +35,12 @@ def open_bus(iface: str) -> can.BusABC:
 
 def send_paced(bus: can.BusABC, frames, channel: str) -> Pacer:
     """Send (offset_s, id, data) frames at start + offset, absolute schedule."""
+    msgs = [(off, can.Message(arbitration_id=fid, data=data, is_extended_id=False,
+                              channel=channel)) for off, fid, data in frames]
     pacer = Pacer()
-    for off, fid, data in frames:
+    for off, msg in msgs:
         pacer.wait(off)
-        bus.send(can.Message(arbitration_id=fid, data=data, is_extended_id=False,
-                             channel=channel))
+        bus.send(msg)
         pacer.sent(off)
     return pacer
 
@@ -185,6 +186,8 @@ def main(argv=None) -> int:
               f"first WARNING at {res.first((1, 2)):.2f} s, INTERVENING at {res.first((2,)):.2f} s "
               f"(-1: never)", file=sys.stderr)
         return 0 if n_none == 0 else 3
+    # everything computed (the simulation, the encoding) before the clock starts
+    frames = list(frames)
     try:
         bus = open_bus(a.iface)
     except OSError as e:

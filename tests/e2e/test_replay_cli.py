@@ -1,0 +1,57 @@
+"""zmp-replay on the bus in real time, and a recorded log played back: zmpd
+answers every IMU frame (the pacing itself is reported, never asserted)."""
+import subprocess
+import sys
+import threading
+
+from conftest import ROOT
+from helpers import record
+
+from zmptools.canlink import Link
+
+
+def replay(iface, *args):
+    """Run zmp-replay while a link collects zmpd's statuses."""
+    link = Link(iface)
+    statuses, stop = [], threading.Event()
+
+    def collect():
+        while not stop.is_set():
+            r = link.recv(0.05)
+            if r is not None and r.name == "ZMP_STATUS":
+                statuses.append(r.sig)
+    th = threading.Thread(target=collect)
+    th.start()
+    try:
+        p = subprocess.run([sys.executable, "-m", "zmptools.replay", "-i", iface, *args],
+                           capture_output=True, text=True, timeout=120, cwd=ROOT)
+    finally:
+        import time
+        time.sleep(0.2)
+        stop.set()
+        th.join()
+        link.close()
+    return p, statuses
+
+
+def test_real_time_replay_every_imu_frame_answered(zmpd_factory, iface, tmp_path):
+    zmpd_factory("-H", "0.4")
+    p, statuses = replay(iface, "-m", "1", "--duration", "2")
+    assert p.returncode == 0, p.stderr
+    assert "timing error vs the absolute schedule" in p.stderr
+    record("replay_real_time", report=p.stderr.strip().splitlines()[-1])
+    # 201 IMU frames; zmpd also reports DEGRADED on its timer before the first
+    answered = [s for s in statuses if int(s["State"]) != 3]
+    assert len(answered) >= 190
+    assert any(int(s["State"]) == 2 for s in statuses)   # it intervened
+
+
+def test_recorded_log_plays_back(zmpd_factory, iface, tmp_path):
+    log = tmp_path / "fish.asc"
+    subprocess.run([sys.executable, "-m", "zmptools.replay", "-m", "fishhook", "-A", "6",
+                    "--duration", "1.5", "-o", str(log)], check=True, cwd=ROOT)
+    zmpd_factory("-H", "0.4")
+    p, statuses = replay(iface, "--log", str(log))
+    assert p.returncode == 0, p.stderr
+    answered = [s for s in statuses if int(s["State"]) != 3]
+    assert len(answered) >= 140          # 151 IMU frames in the log

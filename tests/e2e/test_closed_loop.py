@@ -57,3 +57,15 @@ def test_correction_two_no_lift_on_either_side(zmpd_factory, iface, tmp_path):
     assert max(ys) < 1.0 and min(ys) > -1.0
     # the counter-steer really went to the other side
     assert max(res.col("steer_rad")) > 0.05
+
+
+def test_real_time_mode_corrects_too(zmpd_factory, iface, tmp_path):
+    """The plant on the clock, taking whatever zmpd answered by each tick."""
+    zmpd_factory("-H", "0.4", "-c", paper_config(tmp_path, "return"))
+    scn = scenario()
+    res = plant.run(scn, iface, "realtime", correction=True)
+    res.write_csv(str(RESULTS / "closed-realtime.csv"))
+    record("closed_loop_realtime", peak=round(res.peak(), 4), trigger_s=res.trigger_time(),
+           timing=res.timing)
+    assert res.trigger_time() > 0
+    assert res.peak() < 1.0

@@ -106,10 +106,10 @@ def test_imu_stops_degraded_within_three_cycles_no_correction(zmpd_factory, ifac
     delay = deg[0].t - t_last_imu
     record("imu_stop_degraded", delay_ms=round(delay * 1e3, 2),
            limit_ms=STALE_CYCLES * scn.dt * 1e3)
-    # stale after 3 cycle times; zmpd's supervision runs at the IMU period,
-    # so the DEGRADED status may come up to one period later; 20 ms more is
-    # the scheduling slack of an emulated, shared machine
-    assert delay <= (STALE_CYCLES + 1) * scn.dt + 0.02
+    # stale at 3 cycle times after the last frame (zmpd arms a timer for that
+    # deadline); 25 ms more is the scheduling slack of an emulated, shared
+    # machine
+    assert delay <= STALE_CYCLES * scn.dt + 0.025
     # the correction was released at once, and none after
     corr = [r for r in frames_after if r.name == "ZMP_CORRECTION"]
     release = [r for r in corr if not r.sig["Active"]]

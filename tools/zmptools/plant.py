@@ -98,9 +98,21 @@ def baseline(scn: Scenario) -> tuple[float, float]:
     return s.peak_now, s.t_lift
 
 
+def make_plant(scn: Scenario, kind: str = "linear"):
+    """The vehicle on the other side of the bus: libzmp's linear model, or
+    CommonRoad's multibody model (mb: a vehicle the library did not model;
+    run zmpd with vehicles/vw-vanagon.ini, the roll model bridged from it)."""
+    if kind == "mb":
+        from .mb import MultibodyPlant   # imports commonroad only when asked
+        return MultibodyPlant(None, scn.speed, scn.dt, scn.bank)
+    if kind != "linear":
+        raise ValueError(f"unknown plant '{kind}' (linear or mb)")
+    return z.Plant(scn.vehicle, scn.speed, scn.dt, scn.bank)
+
+
 def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = True,
         pace: float = 1.0, timeout: float = 1.0, link: Link | None = None,
-        between_ticks=None, on_tick=None) -> Run:
+        between_ticks=None, on_tick=None, plant_kind: str = "linear") -> Run:
     """Drive the plant through a scenario against zmpd on iface.
 
     between_ticks(k, link) runs after tick k's status (fault injection);
@@ -108,7 +120,7 @@ def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = Tr
     own = link is None
     pacer = None
     link = link or Link(iface, scn.codec)
-    plant = z.Plant(scn.vehicle, scn.speed, scn.dt, scn.bank)
+    plant = make_plant(scn, plant_kind)
     noise = scn.noise()
     first_noise = next(noise)   # any import it needs happens before the clock starts
     out = Run()
@@ -227,11 +239,15 @@ def main(argv=None) -> int:
     ap.add_argument("--no-correction", action="store_true",
                     help="ignore ZMP_CORRECTION: the uncorrected run over the bus")
     ap.add_argument("-o", "--output", metavar="CSV", help="write every tick as CSV")
+    ap.add_argument("--plant", choices=("linear", "mb"), default="linear",
+                    help="linear: libzmp's roll model (default); mb: CommonRoad's multibody "
+                         "VW Vanagon (run zmpd with vehicles/vw-vanagon.ini)")
     add_scenario_args(ap)
     a = ap.parse_args(argv)
     try:
         scn = Scenario.from_args(a, Codec())
-        res = run(scn, a.iface, a.mode, not a.no_correction, a.pace, a.timeout)
+        res = run(scn, a.iface, a.mode, not a.no_correction, a.pace, a.timeout,
+                  plant_kind=a.plant)
     except (OSError, z.ZmpError) as e:
         print(f"zmp-plant: {e}", file=sys.stderr)
         return 1

@@ -35,6 +35,7 @@ int zmpd_app_init(zmpd_app *a, const zmpd_config *c, char *err, size_t errlen)
 {
     memset(a, 0, sizeof *a);
     a->epfd = a->sigfd = a->tick_fd = a->retry_fd = -1;
+    a->tick_armed_ns = INT64_MAX;
     a->cfg = *c;
     a->clock = realtime_ns;
     const uint32_t ids[ZMPD_IN_COUNT] = {
@@ -75,10 +76,16 @@ static void arm(int fd, int64_t first_ns, int64_t period_ns)
 
 /* The supervision timer fires at the pipeline's next timed event, on the
  * clock of the frames' kernel timestamps (CLOCK_REALTIME), so a lost input
- * is seen at its exact deadline. */
-static void rearm_tick(zmpd_app *a)
+ * is seen at its exact deadline.  Deadlines only move later while frames
+ * arrive, so the timer is reset only when the next event comes before the
+ * one it holds: a timer that fires early finds nothing due and is rearmed
+ * then, one syscall per supervision period instead of one per frame. */
+static void rearm_tick(zmpd_app *a, int force)
 {
     int64_t t = zmpd_monitor_next_event(&a->mon);
+    if (!force && a->tick_armed_ns != INT64_MAX && t >= a->tick_armed_ns)
+        return;
+    a->tick_armed_ns = t;
     struct itimerspec its;
     memset(&its, 0, sizeof its);
     if (t != INT64_MAX) {
@@ -135,7 +142,7 @@ int zmpd_app_setup(zmpd_app *a, char *err, size_t errlen)
         return -1;
     }
     zmpd_monitor_advance(&a->mon, a->clock());
-    rearm_tick(a);
+    rearm_tick(a, 1);
     try_open(a);
     return 0;
 }
@@ -173,7 +180,7 @@ void zmpd_app_on_can(zmpd_app *a)
     zmpd_monitor_kernel_drops(&a->mon, a->clock(), zmpd_can_take_drops(&a->can));
     if (r < 0)
         link_lost(a, r < -1 ? r : -ENODEV);
-    rearm_tick(a);
+    rearm_tick(a, 0);
 }
 
 static void drain(int fd)
@@ -189,7 +196,7 @@ void zmpd_app_on_tick(zmpd_app *a)
      * advance() notices the step and rearming sets it right. */
     drain(a->tick_fd);
     zmpd_monitor_advance(&a->mon, a->clock());
-    rearm_tick(a);
+    rearm_tick(a, 1);
 }
 
 void zmpd_app_on_retry(zmpd_app *a)

@@ -23,6 +23,7 @@ typedef struct zmpd_app {
     zmpd_monitor mon;
     zmpd_can can;
     int epfd, sigfd, tick_fd, retry_fd;
+    int64_t tick_armed_ns;      /* deadline the supervision timer holds, INT64_MAX: none */
     int running, exit_code;
     int link_up;                /* socket open and bound */
     int last_open_err;          /* to log a failing retry once */

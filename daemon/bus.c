@@ -149,6 +149,7 @@ static int can_fill(zmpd_can *c)
         return (errno == EAGAIN || errno == EWOULDBLOCK) ? 0 : -errno;
     c->rx_n = n;
     c->rx_i = 0;
+    c->rx_drained = n < ZMPD_CAN_RX_BATCH;
     return n;
 }
 
@@ -159,6 +160,13 @@ int zmpd_can_read(void *ctx, zmpd_frame *f)
         return -EBADF;
     for (;;) {
         if (c->rx_i >= c->rx_n) {
+            /* A short batch emptied the queue: report "nothing more" without
+             * another recvmmsg that would only say EAGAIN.  Epoll is level-
+             * triggered, so a frame arriving now wakes the loop again. */
+            if (c->rx_drained) {
+                c->rx_drained = 0;
+                return 0;
+            }
             int r = can_fill(c);
             if (r <= 0)
                 return r;

@@ -69,6 +69,8 @@ typedef struct zmpd_can {
     /* Receive batch: frames read ahead, handed out one at a time.  The
      * kernel structures live in bus.c; this is their room. */
     int rx_n, rx_i;
+    int rx_drained;                /* the last batch was short: the queue was
+                                      empty, so the next read needs no syscall */
     _Alignas(16) unsigned char rx_space[ZMPD_CAN_RX_BATCH * 192];
 } zmpd_can;
 

@@ -69,15 +69,10 @@ int zmp_model_eigenvalues(const zmp_model *m, double re[ZMP_NX_MAX],
     if (!m || !re || !im || !n_out)
         return ZMP_E_INVAL;
     int idx[ZMP_NR_MAX], nr;
-    int rc = zmp_model_reduced_index(m->kind, idx, &nr);
+    double A[ZMP_NR_MAX * ZMP_NR_MAX], c[ZMP_NR_MAX + 1];
+    int rc = zmp_model_interior(m, idx, &nr, A);
     if (rc != ZMP_OK)
         return rc;
-    if (m->kind == ZMP_MODEL_RIGID)
-        nr = 2;   /* the placeholder roll states are not modes */
-    double A[ZMP_NR_MAX * ZMP_NR_MAX], c[ZMP_NR_MAX + 1];
-    for (int i = 0; i < nr; i++)
-        for (int j = 0; j < nr; j++)
-            A[i * nr + j] = m->A[idx[i]][idx[j]];
     charpoly(nr, A, c);
     double complex z[ZMP_NR_MAX];
     roots(nr, c, z);

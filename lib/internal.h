@@ -25,6 +25,11 @@ double zmp_run_duration(const zmp_scenario *s, const zmp_profile *p,
 int zmp_scenario_initial(const zmp_model *m, const zmp_scenario *s,
                          double x0[ZMP_NX_MAX], double *delta0);
 
+/* The interior block of A on the reduced state (nr x nr, row-major) and
+ * the index list and size behind it; the rigid model keeps only [V r]. */
+int zmp_model_interior(const zmp_model *m, int idx[ZMP_NR_MAX], int *nr,
+                       double A[ZMP_NR_MAX * ZMP_NR_MAX]);
+
 /* Hermite basis at s in [0, 1] of a cell of width du: weights of the left
  * value, left slope, right value, right slope. */
 static inline void zmp_hermite(double s, double du, double w[4])

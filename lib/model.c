@@ -224,25 +224,34 @@ int zmp_discretize(const zmp_model *m, double dt,
     return zmp_preview_matrices(m, dt, ZMP_BP_EXACT, Ad, Bd);
 }
 
+int zmp_model_interior(const zmp_model *m, int idx[ZMP_NR_MAX], int *nr,
+                       double A[ZMP_NR_MAX * ZMP_NR_MAX])
+{
+    int rc = zmp_model_reduced_index(m->kind, idx, nr);
+    if (rc != ZMP_OK)
+        return rc;
+    if (m->kind == ZMP_MODEL_RIGID)
+        *nr = 2;   /* the placeholder roll states are not dynamics */
+    for (int i = 0; i < *nr; i++)
+        for (int j = 0; j < *nr; j++)
+            A[i * *nr + j] = m->A[idx[i]][idx[j]];
+    return ZMP_OK;
+}
+
 int zmp_model_steady(const zmp_model *m, const double u[ZMP_NU],
                      double x_ss[ZMP_NX_MAX])
 {
     if (!m || !u || !x_ss || !isfinite(u[0]) || !isfinite(u[1]))
         return ZMP_E_INVAL;
-    int idx[ZMP_NR_MAX], nr;
-    int rc = zmp_model_reduced_index(m->kind, idx, &nr);
-    if (rc != ZMP_OK)
-        return rc;
-    if (m->kind == ZMP_MODEL_RIGID)
-        nr = 2;
     /* A_r x = -B_r u on the interior block, which is invertible whenever
      * the vehicle is stable at this speed. */
+    int idx[ZMP_NR_MAX], nr;
     double A[ZMP_NR_MAX * ZMP_NR_MAX], b[ZMP_NR_MAX];
-    for (int i = 0; i < nr; i++) {
-        for (int j = 0; j < nr; j++)
-            A[i * nr + j] = m->A[idx[i]][idx[j]];
+    int rc = zmp_model_interior(m, idx, &nr, A);
+    if (rc != ZMP_OK)
+        return rc;
+    for (int i = 0; i < nr; i++)
         b[i] = -(m->B[idx[i]][0] * u[0] + m->B[idx[i]][1] * u[1]);
-    }
     if ((rc = zmp_la_solve(nr, A, b, 1)) != ZMP_OK)
         return rc;
     memset(x_ss, 0, sizeof(double) * ZMP_NX_MAX);

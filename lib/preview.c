@@ -261,14 +261,13 @@ int zmp_bode(const zmp_model *m, double T, const double *freq_hz, size_t n,
     int rc = zmp_preview_rows(m, T, ZMP_BP_EXACT, &rows);
     if (rc != ZMP_OK)
         return rc;
+    /* On the interior block: lateral position and heading are integrators
+     * that never reach yZMP, and (sI - A) stays invertible. */
     int idx[ZMP_NR_MAX], nr;
-    rc = zmp_model_reduced_index(m->kind, idx, &nr);
+    double Ar[ZMP_NR_MAX * ZMP_NR_MAX];
+    rc = zmp_model_interior(m, idx, &nr, Ar);
     if (rc != ZMP_OK)
         return rc;
-    /* The rigid model's placeholder roll states are identically zero: keep
-     * them out so that (sI - A) stays invertible. */
-    if (m->kind == ZMP_MODEL_RIGID)
-        nr = 2;
     double prev_phase = 0.0;
     for (size_t f = 0; f < n; f++) {
         if (!(freq_hz[f] > 0.0))
@@ -277,7 +276,7 @@ int zmp_bode(const zmp_model *m, double T, const double *freq_hz, size_t n,
         double complex M[ZMP_NR_MAX * ZMP_NR_MAX], z[ZMP_NR_MAX];
         for (int i = 0; i < nr; i++) {
             for (int j = 0; j < nr; j++)
-                M[i * nr + j] = (i == j ? s : 0.0) - m->A[idx[i]][idx[j]];
+                M[i * nr + j] = (i == j ? s : 0.0) - Ar[i * nr + j];
             z[i] = m->B[idx[i]][ZMP_U_DELTA];
         }
         rc = csolve(nr, M, z);

@@ -67,16 +67,13 @@ static double *field(zmp_vehicle *v, size_t i)
     return (double *)((char *)v + keys[i].offset);
 }
 
-static void set_error(zmp_error *e, int status, const char *origin, int line,
-                      const char *key, const char *fmt, ...)
+static void vset_error(zmp_error *e, int status, const char *origin, int line,
+                       const char *key, const char *fmt, va_list ap)
 {
     if (!e)
         return;
     char what[256];
-    va_list ap;
-    va_start(ap, fmt);
     vsnprintf(what, sizeof what, fmt, ap);
-    va_end(ap);
     e->status = status;
     e->line = line;
     snprintf(e->file, sizeof e->file, "%s", origin ? origin : "<vehicle>");
@@ -91,17 +88,25 @@ static void set_error(zmp_error *e, int status, const char *origin, int line,
         snprintf(e->message, sizeof e->message, "%s: %s", e->file, what);
 }
 
+static void set_error(zmp_error *e, int status, const char *origin, int line,
+                      const char *key, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vset_error(e, status, origin, line, key, fmt, ap);
+    va_end(ap);
+}
+
+/* The first error of a parse wins: later ones are its consequences. */
 static void fail(parse_ctx *c, int status, const char *key, const char *fmt, ...)
 {
     if (c->failed)
         return;
-    char what[256];
+    c->failed = status;
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(what, sizeof what, fmt, ap);
+    vset_error(&c->err, status, c->origin, c->current_line, key, fmt, ap);
     va_end(ap);
-    c->failed = status;
-    set_error(&c->err, status, c->origin, c->current_line, key, "%s", what);
 }
 
 static int parse_number(const char *s, double *out)

@@ -2,31 +2,20 @@
 """Pack/unpack vectors for zmpd's frame code, from cantools' Python codec.
 
 Writes a C header (stdout) with, for every message of dbc/zmp.dbc, frames
-encoded here and the physical values they carry.  The Counter/Crc rule is
-re-implemented from the DBC comment (CRC-8 SAE J1850 over the id low byte,
-the id high byte and payload bytes 1..7), so the C side is checked against
-an independent implementation.  Regenerate with `make daemon-vectors`.
+encoded here and the physical values they carry.  The Counter/Crc rule comes
+from the Python tools (zmptools.dbc: CRC-8 SAE J1850 over the id low byte,
+the id high byte and payload bytes 1..7, as the DBC comment defines), so the
+C side is checked against an independent implementation.  Regenerate with
+`make daemon-vectors`.
 """
 import random
 import sys
+from pathlib import Path
 
 import cantools
 
-
-def crc8(data):
-    crc = 0xFF
-    for b in data:
-        crc ^= b
-        for _ in range(8):
-            crc = ((crc << 1) ^ 0x1D) & 0xFF if crc & 0x80 else (crc << 1) & 0xFF
-    return crc ^ 0xFF
-
-
-def protect(frame_id, payload, counter):
-    b = bytearray(payload)
-    b[1] = (b[1] & 0xF0) | (counter & 0x0F)
-    b[0] = crc8([frame_id & 0xFF, (frame_id >> 8) & 0xFF] + list(b[1:8]))
-    return bytes(b)
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tools"))
+from zmptools.dbc import crc8_bytes, protect  # noqa: E402
 
 
 def encode(msg, values, counter, scaling=True):
@@ -45,7 +34,7 @@ def sig_range(msg, name):
 
 
 def main():
-    assert crc8(b"123456789") == 0x4B, "CRC-8 SAE J1850 check value"
+    assert crc8_bytes(b"123456789") == 0x4B, "CRC-8 SAE J1850 check value"
     db = cantools.database.load_file(sys.argv[1] if len(sys.argv) > 1 else "dbc/zmp.dbc")
     rnd = random.Random(20151014)
     out = []

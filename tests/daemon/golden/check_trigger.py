@@ -11,17 +11,12 @@ Usage: check_trigger.py ZMP_CLI ZMPD_OUT_LOG INPUT_LOG VEHICLE HORIZON
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import cantools
 
-
-def crc8(data):
-    crc = 0xFF
-    for b in data:
-        crc ^= b
-        for _ in range(8):
-            crc = ((crc << 1) ^ 0x1D) & 0xFF if crc & 0x80 else (crc << 1) & 0xFF
-    return crc ^ 0xFF
+sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "tools"))
+from zmptools.dbc import crc_ok  # noqa: E402  (Python's Crc, not zmpd's)
 
 
 def frames(path):
@@ -37,12 +32,12 @@ def main():
     t0 = None
     for t, fid, data in frames(in_log):
         t0 = t if t0 is None else t0
-        assert data[0] == crc8([fid & 0xFF, fid >> 8] + list(data[1:])), (t, fid)
+        assert crc_ok(fid, bytes(data)), (t, fid)
         db.decode_message(fid, data)
     t_int = t_warn = None
     echo = 0
     for t, fid, data in frames(out_log):
-        assert data[0] == crc8([fid & 0xFF, fid >> 8] + list(data[1:])), (t, fid)
+        assert crc_ok(fid, bytes(data)), (t, fid)
         sig = db.decode_message(fid, data, decode_choices=False)
         if fid == db.get_message_by_name("ZMP_STATUS").frame_id:
             assert sig["ImuCounterEcho"] == echo % 16

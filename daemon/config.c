@@ -167,6 +167,17 @@ int zmpd_config_set(zmpd_config *c, const char *section, const char *key,
             return 0;
         }
     } else if (strcmp(section, "guard") == 0) {
+        if (strcmp(key, "clock") == 0) {
+            if (strcmp(value, "frames") == 0)
+                c->sample_clock = 0;
+            else if (strcmp(value, "samples") == 0)
+                c->sample_clock = 1;
+            else {
+                snprintf(err, errlen, "clock: '%s' is not frames or samples", value);
+                return -1;
+            }
+            return 0;
+        }
         if (strcmp(key, "latch") == 0) {
             if (inum(value, &iv) < 0 || (iv != 0 && iv != 1)) {
                 snprintf(err, errlen, "latch: '%s' is not 0 or 1", value);

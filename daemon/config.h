@@ -33,6 +33,8 @@ typedef struct zmpd_config {
     zmp_grid speeds;              /* speed grid of tables and gains */
     double imu_period;            /* s; the IMU cycle time of the DBC */
     int stale_cycles;             /* input stale after this many cycle times */
+    int sample_clock;             /* 1: the guard counts IMU samples x imu_period
+                                     instead of reading receive timestamps */
     int log_level;
 } zmpd_config;
 

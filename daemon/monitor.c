@@ -169,6 +169,7 @@ static void on_imu(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
 {
     const zmpd_model *md = m->model;
     m->total.imu++;
+    m->imu_samples++;
     m->imu_counter = d->counter;
     if (!zmpd_supervisor_required_ok(&m->sup)) {
         degraded_sample(m, t_ns, missing_inputs(m));
@@ -199,7 +200,12 @@ static void on_imu(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
         a_prev = a;
     }
 
-    const double t = (double)(t_ns - m->t0_ns) * 1e-9;
+    /* The guard's time: the frames' receive times (a vehicle), or the IMU
+     * sample count (a lockstep bench, where a tick may be late on the wall
+     * clock but the plant's time is the sample count). */
+    const double t = m->cfg->sample_clock
+                         ? (double)(m->imu_samples - 1) * m->cfg->imu_period
+                         : (double)(t_ns - m->t0_ns) * 1e-9;
     zmp_guard_out out;
     if (zmp_guard_step(&m->guard, t, y_prev, m->steer, &out) != ZMP_OK) {
         /* Non-finite numbers from the estimate: do not act on them. */

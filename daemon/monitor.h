@@ -54,6 +54,7 @@ typedef struct zmpd_monitor {
 
     int have_time;
     int64_t t0_ns;                     /* time origin of the guard's clock */
+    uint64_t imu_samples;              /* IMU frames handled: the sample clock */
     int64_t period_ns, next_tick_ns, next_diag_ns;
     unsigned ctr_status, ctr_corr, ctr_diag;
     unsigned imu_counter;

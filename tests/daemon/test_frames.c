@@ -374,6 +374,9 @@ static void test_config_errors(void **state)
     assert_non_null(strstr(err, "outside"));
     assert_int_equal(zmpd_config_set(&c, "zmpd", "horizon", "0.4s", err, sizeof err), -1);
     assert_int_equal(zmpd_config_set(&c, "zmpd", "strategy", "brake", err, sizeof err), -1);
+    assert_int_equal(zmpd_config_set(&c, "guard", "clock", "samples", err, sizeof err), 0);
+    assert_int_equal(c.sample_clock, 1);
+    assert_int_equal(zmpd_config_set(&c, "guard", "clock", "wall", err, sizeof err), -1);
     assert_int_equal(zmpd_config_set(&c, "guard", "horizon", "0.4", err, sizeof err), -1);
     assert_non_null(strstr(err, "unknown key"));
     assert_int_equal(zmpd_config_set(&c, "zmpd", "interface", "a-name-longer-than-ifnamsiz", err, sizeof err), -1);

@@ -145,6 +145,53 @@ static void test_trigger_matches_simulation(void **state)
     }
 }
 
+/* The steering requests of a run, in order. */
+static int corrections(const capture *c, double *steer, int max)
+{
+    int n = 0;
+    for (int i = 0; i < c->n && n < max; i++)
+        if (c->f[i].id == ID_CORR)
+            steer[n++] = corr_of(&c->f[i]).steer;
+    return n;
+}
+
+/* Receive times jittered by up to +/-3 ms (a late lockstep tick): with the
+ * sample clock the corrections are those of the clean run, sample for
+ * sample; with the frames' clock they follow the jitter. */
+static void test_sample_clock_ignores_jitter(void **state)
+{
+    fixture *x = *state;
+    static double clean[4096], jittered[4096];
+    zmpd_sink sink = { capture_write, &x->out };
+    for (int clock = 1; clock >= 0; clock--) {
+        x->cfg.sample_clock = clock;
+        x->out.n = 0;
+        assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->model, sink), 0);
+        run_all(x);
+        const int n_clean = corrections(&x->out, clean, 4096);
+        assert_true(n_clean > 10);
+        static zmpd_frame saved[MAXIN];
+        memcpy(saved, x->in, sizeof(zmpd_frame) * (size_t)x->n_in);
+        uint64_t seed = 7;
+        for (int i = 0; i < x->n_in; i++) {
+            seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+            x->in[i].t_ns += (int64_t)(seed >> 33) % (6 * MS) - 3 * MS;
+        }
+        x->out.n = 0;
+        assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->model, sink), 0);
+        run_all(x);
+        memcpy(x->in, saved, sizeof(zmpd_frame) * (size_t)x->n_in);
+        const int n_jit = corrections(&x->out, jittered, 4096);
+        int same = n_jit == n_clean;
+        for (int i = 0; same && i < n_clean; i++)
+            same = clean[i] == jittered[i];
+        if (clock)
+            assert_true(same);
+        else
+            assert_false(same);
+    }
+}
+
 /* One status per IMU frame, echoing its counter, every CRC good; the
  * correction of a sample precedes its status. */
 static void test_status_per_imu(void **state)
@@ -521,6 +568,7 @@ int main(void)
         T(test_tx_overrun_counted),
         T(test_time_jumps),
         T(test_strategy_none),
+        T(test_sample_clock_ignores_jitter),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -32,6 +32,7 @@ stale_cycles = 100     ; an emulated machine stalls; supervision is not the subj
 [guard]
 duration = 0.909090909 ; 1/(2 f), f = 0.55 Hz
 latch    = 1           ; hold rest after the correction, as in the paper
+clock    = samples     ; lockstep: the plant's time is the IMU sample count
 """
 
 

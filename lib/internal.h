@@ -21,6 +21,12 @@ double zmp_correction_duration(const zmp_profile *p, double configured);
  * profile, two corrections and settling. */
 double zmp_run_duration(const zmp_scenario *s, const zmp_profile *p,
                         double correction);
+/* The guard of the paper's open-loop analysis, one definition for
+ * zmp_simulate and the search so the two cannot drift apart: trigger and
+ * warn at the threshold, half-cosines of `correction` s, counter-steer to
+ * the driver's |amplitude|, return to `rest`, then hold it (latch). */
+void zmp_paper_guard(zmp_strategy strategy, double threshold, double amplitude,
+                     double correction, double rest, zmp_guard_config *gc);
 /* Initial full state and steering offset of a scenario (zero or trim). */
 int zmp_scenario_initial(const zmp_model *m, const zmp_scenario *s,
                          double x0[ZMP_NX_MAX], double *delta0);

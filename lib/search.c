@@ -121,15 +121,9 @@ static int driver_run(zmp_search_ctx *c, double amplitude, double frequency,
     if (n > ZMP_SIM_MAX_SAMPLES)
         return ZMP_E_TOO_LONG;
 
-    zmp_guard_config_default(&cl->guard);
-    cl->guard.strategy = c->cfg.maneuver == ZMP_MANEUVER_COUNTER ? ZMP_STRATEGY_COUNTER
-                                                                 : ZMP_STRATEGY_RETURN;
-    cl->guard.threshold = c->cfg.threshold;
-    cl->guard.warn = c->cfg.threshold;
-    cl->guard.duration = corr;
-    cl->guard.counter_amplitude = fabs(amplitude);
-    cl->guard.rest = c->trim_delta;
-    cl->guard.latch = 1;
+    zmp_paper_guard(c->cfg.maneuver == ZMP_MANEUVER_COUNTER ? ZMP_STRATEGY_COUNTER
+                                                            : ZMP_STRATEGY_RETURN,
+                    c->cfg.threshold, amplitude, corr, c->trim_delta, &cl->guard);
 
     c->n = (int)n;
     memcpy(c->xs[0], c->x0, sizeof c->x0);

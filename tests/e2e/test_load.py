@@ -5,6 +5,8 @@ import re
 import select
 import time
 
+import pytest
+
 from helpers import DEGRADED, paper_config, record
 
 from zmptools import rawcan
@@ -13,6 +15,12 @@ from zmptools.dbc import Codec
 SECONDS = 10.0
 
 
+# Keeping up is a property of the binary that ships.  Under ASan+UBSan zmpd
+# is several times slower by construction, and inside the emulated VM it then
+# falls behind a sender that writes as fast as the interface takes frames;
+# the sanitized pass still runs every other test (the flood among them).
+@pytest.mark.skipif(os.environ.get("ZMP_SANITIZE") == "1",
+                    reason="throughput is tested on the plain build, not under ASan+UBSan")
 def test_keeps_up_one_status_per_imu_frame_no_drops(zmpd_factory, iface, tmp_path):
     # Supervision is not the subject: a stall of this (emulated, shared)
     # machine longer than 3 cycle times would make inputs stale.

@@ -47,6 +47,7 @@ check-e2e: $(ZMPD) $(ZMP_CLI) $(PY_LIB) $(ZMP_ECHO)
 	@mkdir -p $(E2E_DIR); rm -f $(E2E_DIR)/e2e-metrics.jsonl; \
 	t0=$$(date +%s.%N); \
 	$(PY_ENV) ZMP_E2E_REQUIRE=1 ZMP_ZMPD=$(abspath $(ZMPD)) ZMP_CLI=$(abspath $(ZMP_CLI)) \
+	  ZMP_SANITIZE=$(if $(filter 1,$(SANITIZE)),1,0) \
 	  $(VCAN_RUN) --timeout $(E2E_TIMEOUT) --results $(E2E_DIR) -- \
 	  $(PYTHON) -m pytest -q -p no:cacheprovider -rs tests/e2e; rc=$$?; \
 	t1=$$(date +%s.%N); \

@@ -97,7 +97,7 @@ SUBST = sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@BINDIR@|$(BINDIR)|g' \
     -e 's|@VERSION@|$(VERSION)|g'
 
 include lib/lib.mk
-include tools/tools.mk
+include cli/cli.mk
 include tests/unit/unit.mk
 include tests/bench/bench.mk
 include daemon/daemon.mk

@@ -1,5 +1,5 @@
 # The analysis CLI `zmp`: one binary, one source file per subcommand group.
-ZMP_CLI_SRC := $(wildcard tools/zmp*.c)
+ZMP_CLI_SRC := $(wildcard cli/zmp*.c)
 ZMP_CLI_OBJ := $(patsubst %.c,$(O)/obj/%.o,$(ZMP_CLI_SRC))
 ZMP_CLI     := $(O)/bin/zmp
 
@@ -29,10 +29,10 @@ uninstall-cli:
 # libFuzzer target for the sampled-series reader of `zmp sim --input` and the
 # varying-speed simulation it feeds (clang), part of `make fuzz`.
 INPUT_FUZZ := build/fuzz/fuzz_input
-$(INPUT_FUZZ): tests/fuzz/fuzz_input.c tools/zmp_input.c tools/zmp_cli.h $(LIB_SRC) $(OSQP_SRC) lib/*.h
+$(INPUT_FUZZ): tests/fuzz/fuzz_input.c cli/zmp_input.c cli/zmp_cli.h $(LIB_SRC) $(OSQP_SRC) lib/*.h
 	@mkdir -p $(@D)
-	$(FUZZ_CC) -std=c11 -g -O1 $(FUZZ_SAN) -Ilib -Itools $(OSQP_INC) -I$(OSQP_GEN)/inc/private \
-	    -DZMP_SRCDIR=\"$(CURDIR)\" -o $@ tests/fuzz/fuzz_input.c tools/zmp_input.c \
+	$(FUZZ_CC) -std=c11 -g -O1 $(FUZZ_SAN) -Ilib -Icli $(OSQP_INC) -I$(OSQP_GEN)/inc/private \
+	    -DZMP_SRCDIR=\"$(CURDIR)\" -o $@ tests/fuzz/fuzz_input.c cli/zmp_input.c \
 	    $(LIB_SRC) $(OSQP_SRC) $(INIH_LIBS) -lm
 
 .PHONY: fuzz fuzz-input

@@ -1,0 +1,103 @@
+/*
+ * zmp_scenario_opts.h - the options sim, sweep and peaks share: the
+ * vehicle/scenario options, the MPC strategy's, the manoeuvre names of the
+ * search, and their help text.
+ */
+#ifndef ZMP_SCENARIO_OPTS_H
+#define ZMP_SCENARIO_OPTS_H
+
+#include "zmp_cli.h"
+
+enum {
+    OPT_VEHICLE = 256,
+    OPT_MANEUVER,
+    OPT_AMPLITUDE,
+    OPT_FREQUENCY,
+    OPT_PREVIEW,
+    OPT_SPEED,
+    OPT_BANK,
+    OPT_LAG,
+    OPT_DT,
+    OPT_DURATION,
+    OPT_FORMAT,
+    OPT_INITIAL,
+    OPT_NOCORR,
+    OPT_JOBS,
+    OPT_MAXPREV,
+    OPT_METHOD,
+    OPT_CORRDUR,
+    OPT_EVERY,
+    OPT_RIGID,
+    OPT_NOSECOND,
+    OPT_INPUT,
+    OPT_STRATEGY,
+    OPT_COUNTER_AMP,
+    OPT_LATCH,
+    OPT_YMAX,
+    OPT_HORIZON,
+    OPT_RHO,
+    OPT_MPCDRIVER
+};
+
+/* Options common to all three. */
+typedef struct cli_scen_opts {
+    const char *vehicle;
+    double speed, bank_deg, dt, duration, max_preview;
+    int lag, rigid;
+    zmp_initial initial;
+} cli_scen_opts;
+
+void cli_scen_defaults(cli_scen_opts *s);
+/* Returns 1 if handled, 0 if not a common option, 2 on error. */
+int cli_scen_opt(const char *cmd, int o, cli_scen_opts *s);
+/* The scenario at one speed, the options checked (2 with a message). */
+int cli_scen_build(const char *cmd, const cli_scen_opts *o, double speed, zmp_scenario *s);
+
+#define COMMON_OPTS                                                                                \
+    { "vehicle", required_argument, 0, OPT_VEHICLE },                                              \
+        { "speed", required_argument, 0, OPT_SPEED }, { "bank", required_argument, 0, OPT_BANK },  \
+        { "tire-lag", no_argument, 0, OPT_LAG }, { "rigid", no_argument, 0, OPT_RIGID },           \
+        { "dt", required_argument, 0, OPT_DT },                                                    \
+        { "duration", required_argument, 0, OPT_DURATION },                                        \
+        { "initial", required_argument, 0, OPT_INITIAL },                                          \
+    {                                                                                              \
+        "help", no_argument, 0, 'h'                                                                \
+    }
+
+#define COMMON_HELP                                                                                \
+    "  --vehicle FILE     vehicle INI file (required)\n"                                           \
+    "  --speed U          longitudinal speed, m/s (default 26.8)\n"                                \
+    "  --bank DEG         terrain bank, degrees (default 8)\n"                                     \
+    "  --tire-lag         roll model with first-order tire lag\n"                                  \
+    "  --rigid            2-DOF rigid model instead of the roll model\n"                           \
+    "  --dt S             sample period (default 0.001)\n"                                         \
+    "  --duration S       simulated time (default: manoeuvre + corrections + 3 s)\n"               \
+    "  --initial zero|trim  zero state (paper) or straight-line trim on the bank\n"
+
+/* ---- the MPC strategy's options (sim and sweep) -------------------------- */
+#define MPC_OPTS                                                                                   \
+    { "strategy", required_argument, 0, OPT_STRATEGY },                                            \
+        { "y-max", required_argument, 0, OPT_YMAX },                                               \
+    {                                                                                              \
+        "mpc-rho", required_argument, 0, OPT_RHO                                                   \
+    }
+
+#define MPC_HELP                                                                                   \
+    "  --strategy S       mpc: the least intrusive correction (a QP over the horizon,\n"           \
+    "                     docs/mpc.md) instead of the maneuver's correction\n"                     \
+    "  --y-max Y          MPC: bound on |normalised yZMP| (default 0.9)\n"                         \
+    "  --mpc-rho R        MPC: weight of the steering rate (default 1)\n"
+
+/* Returns 1 if handled, 0 if not an MPC option, 2 on error. */
+int cli_mpc_opt(const char *cmd, int o, int *use_mpc, zmp_mpc_config *mc);
+/* The MPC's horizon in steps for a preview (or horizon) of T seconds. */
+int cli_mpc_horizon(const char *cmd, double T, zmp_mpc_config *mc);
+
+/* --maneuver of sweep and peaks: 1, 2, fishhook or sine-dwell. */
+int cli_search_maneuver(const char *cmd, const char *man, zmp_search_config *sc);
+/* The profile's own frequency when none is given, or NULL. */
+const char *cli_default_frequency(const zmp_search_config *sc);
+/* A search status as the CSV and JSON outputs spell it. */
+const char *cli_search_status_name(zmp_search_status s);
+
+#endif

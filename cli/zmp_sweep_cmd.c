@@ -1,0 +1,319 @@
+/*
+ * zmp_sweep_cmd.c - `zmp sweep`: the minimum preview over amplitude x
+ * frequency x speed grids, the cells shared among threads on every core.
+ */
+#define _GNU_SOURCE
+#include "zmp_scenario_opts.h"
+
+#include <getopt.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+/* ---- sweep -------------------------------------------------------------- */
+#define SWEEP_MAX_JOBS 256
+
+static void sweep_help(FILE *f)
+{
+    fprintf(
+        f, "usage: zmp sweep --vehicle FILE --maneuver 1|2|fishhook|sine-dwell --amplitude LIST\n"
+           "                 [--frequency LIST] [--speed LIST] [--jobs N] [--format csv|json]\n"
+           "                 [--method linear|bisect] [--max-preview S] [--correction-duration S]\n"
+           "                 [...]\n"
+           "\n"
+           "Minimum preview (section 4): for each cell, the smallest preview on a 0.01 s\n"
+           "lattice for which the corrected manoeuvre keeps |normalised current yZMP|\n"
+           "below 0.98.  Maneuver 1 and 2: the evasive input of Eq. (26) with correction\n"
+           "#1 or #2; fishhook (NHTSA: ramp at 720 deg/s of handwheel over a 17:1 ratio,\n"
+           "0.25 s dwell, 3 s counter-steer) and sine-dwell (FMVSS 126: 0.7 Hz, 0.5 s dwell)\n"
+           "with correction #1, over their amplitude x speed grids.  Amplitudes are\n"
+           "road-wheel degrees.  LIST is A:B:STEP (inclusive) or a,b,c.  Status per cell: found,\n"
+           "no_rollover (the uncorrected manoeuvre never reaches 1) or not_preventable\n"
+           "(no preview up to --max-preview suffices).  At most 4096 values per LIST\n"
+           "and 1000000 cells in all.\n"
+           "CSV columns: maneuver,speed_mps,bank_deg,amplitude_deg,frequency_hz,\n"
+           "             min_preview_s,status,peak_uncorrected,peak_at_min_preview\n"
+           "\n"
+           "  --frequency LIST   Hz; required for 1 and 2; sine-dwell: the sine (default 0.7);\n"
+           "                     fishhook: only the correction's length 1/(2f) (default 0.55)\n"
+           "  --speed LIST       speeds, m/s (default 26.8)\n"
+           "  --correction-duration S  length of each correction (default 1/(2f))\n"
+           "  --jobs N           threads, 1..256 (default: every core)\n"
+           "  --method M         linear: the paper's scan (default); bisect: same lattice\n"
+           "                     (maneuvers 1 and 2; the standard tests always scan)\n"
+           "  --max-preview S    largest preview tried (default 1.5)\n" MPC_HELP
+           "                     the cell's value is then the fewest MPC horizon steps\n"
+           "                     (0.02 s each, up to 0.8 s) that keep the peak below 0.98,\n"
+           "                     in s; the maneuver column reads e.g. 1:mpc\n" COMMON_HELP "\n"
+           "examples:\n"
+           "  zmp sweep --vehicle vehicles/gmc2500-1989.ini --maneuver 1 --amplitude -8.5 \\\n"
+           "            --frequency 0.55\n"
+           "  zmp sweep --vehicle vehicles/gmc2500-1989.ini --maneuver 1 \\\n"
+           "            --amplitude -24:-2:1 --frequency 0.15:1.2:0.025 > fig8.csv\n"
+           "  # the preview a truck needs to pass the fishhook at 50 mph\n"
+           "  zmp sweep --vehicle vehicles/gmc2500-1989.ini --maneuver fishhook --speed 22.35 \\\n"
+           "            --amplitude=-12:-2:1\n");
+}
+
+typedef struct sweep_job {
+    const zmp_vehicle *v;
+    const cli_scen_opts *so;
+    zmp_search_config sc;
+    const zmp_mpc_config *mpc; /* --strategy mpc: the MPC horizon search */
+    const cli_list *amps, *freqs, *speeds;
+    zmp_search_result *res;
+    int *err;
+    long total;
+    atomic_long next;
+    atomic_long done;
+} sweep_job;
+
+static void *sweep_worker(void *arg)
+{
+    sweep_job *j = arg;
+    /* A worker without its context still takes cells, as failures: the
+     * sweep then reports them and its progress reaches the end. */
+    zmp_search_ctx *ctx = malloc(zmp_search_size());
+    zmp_scenario s;
+    int speed_ready = -1;
+    const long per_speed = (long)j->amps->n * j->freqs->n;
+    for (;;) {
+        const long i = atomic_fetch_add(&j->next, 1);
+        if (i >= j->total)
+            break;
+        const int si = (int)(i / per_speed);
+        const int ai = (int)(i % per_speed / j->freqs->n);
+        const int fi = (int)(i % j->freqs->n);
+        int rc = ctx ? ZMP_OK : ZMP_E_NOMEM;
+        if (rc == ZMP_OK && si != speed_ready) {
+            cli_scen_build("sweep", j->so, j->speeds->v[si], &s);
+            rc = zmp_search_init(ctx, j->v, &s, &j->sc);
+            speed_ready = rc == ZMP_OK ? si : -1;
+        }
+        if (rc == ZMP_OK && j->mpc) {
+            zmp_profile p;
+            zmp_profile_default(&p, j->sc.profile);
+            p.amplitude = j->amps->v[ai] * CLI_DEG;
+            p.frequency = j->freqs->v[fi];
+            rc = zmp_search_mpc_cell(j->v, &s, &p, j->mpc, j->sc.accept, &j->res[i]);
+        } else if (rc == ZMP_OK) {
+            rc = zmp_search_cell(ctx, j->amps->v[ai] * CLI_DEG, j->freqs->v[fi], &j->res[i]);
+        }
+        j->err[i] = rc;
+        atomic_fetch_add(&j->done, 1);
+    }
+    free(ctx);
+    return NULL;
+}
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+/* The cells in order, CSV or JSON; 1 if any cell failed (named on stderr). */
+static int sweep_write(const sweep_job *j, const char *man, int use_mpc, double bank_deg, int json)
+{
+    int failed = 0;
+    if (json)
+        printf("[\n");
+    else
+        printf("maneuver,speed_mps,bank_deg,amplitude_deg,frequency_hz,min_preview_s,status,"
+               "peak_uncorrected,peak_at_min_preview\n");
+    for (long i = 0; i < j->total; i++) {
+        const long per_speed = (long)j->amps->n * j->freqs->n;
+        const double U = j->speeds->v[i / per_speed];
+        const double A = j->amps->v[i % per_speed / j->freqs->n], F = j->freqs->v[i % j->freqs->n];
+        if (j->err[i]) {
+            fprintf(stderr, "zmp sweep: cell (%g m/s, %g deg, %g Hz): %s\n", U, A, F,
+                    zmp_strerror(j->err[i]));
+            failed = 1;
+            continue;
+        }
+        const zmp_search_result *res = &j->res[i];
+        const int found = res->status == ZMP_SEARCH_FOUND;
+        if (json) {
+            printf("  {\"maneuver\": \"%s%s\", \"speed_mps\": %.10g, \"bank_deg\": %.10g, "
+                   "\"amplitude_deg\": %.10g, \"frequency_hz\": %.10g, ",
+                   man, use_mpc ? ":mpc" : "", U, bank_deg, A, F);
+            if (found)
+                printf("\"min_preview_s\": %.2f, ", res->min_preview);
+            else
+                printf("\"min_preview_s\": null, ");
+            printf("\"status\": \"%s\", \"peak_uncorrected\": %.6f, ",
+                   cli_search_status_name(res->status), res->peak_uncorrected);
+            if (found)
+                printf("\"peak_at_min_preview\": %.6f}", res->peak_at_min_preview);
+            else
+                printf("\"peak_at_min_preview\": null}");
+            printf("%s\n", i + 1 < j->total ? "," : "");
+        } else {
+            printf("%s%s,%.10g,%.10g,%.10g,%.10g,", man, use_mpc ? ":mpc" : "", U, bank_deg, A, F);
+            if (found)
+                printf("%.2f", res->min_preview);
+            printf(",%s,%.6f,", cli_search_status_name(res->status), res->peak_uncorrected);
+            if (found)
+                printf("%.6f", res->peak_at_min_preview);
+            printf("\n");
+        }
+    }
+    if (json)
+        printf("]\n");
+    return failed;
+}
+
+int cmd_sweep(int argc, char **argv)
+{
+    static const struct option opts[] = { COMMON_OPTS,
+                                          { "maneuver", required_argument, 0, OPT_MANEUVER },
+                                          { "amplitude", required_argument, 0, OPT_AMPLITUDE },
+                                          { "frequency", required_argument, 0, OPT_FREQUENCY },
+                                          { "jobs", required_argument, 0, OPT_JOBS },
+                                          { "format", required_argument, 0, OPT_FORMAT },
+                                          { "method", required_argument, 0, OPT_METHOD },
+                                          { "max-preview", required_argument, 0, OPT_MAXPREV },
+                                          { "correction-duration", required_argument, 0,
+                                            OPT_CORRDUR },
+                                          MPC_OPTS,
+                                          { 0, 0, 0, 0 } };
+    cli_scen_opts so;
+    cli_scen_defaults(&so);
+    const char *man = NULL, *format = "csv", *amp_s = NULL, *freq_s = NULL, *speed_s = NULL;
+    const long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    int jobs = cores < 1 ? 1 : cores > SWEEP_MAX_JOBS ? SWEEP_MAX_JOBS : (int)cores, use_mpc = 0;
+    int o, r;
+    zmp_search_config sc;
+    zmp_search_config_default(&sc);
+    zmp_mpc_config mc;
+    zmp_mpc_config_default(&mc);
+    optind = 1;
+    while ((o = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+        if (o == OPT_SPEED) {
+            speed_s = optarg;
+            continue;
+        }
+        if ((r = cli_scen_opt("sweep", o, &so)) == 2 ||
+            (!r && (r = cli_mpc_opt("sweep", o, &use_mpc, &mc)) == 2))
+            return 2;
+        if (r)
+            continue;
+        switch (o) {
+        case OPT_MANEUVER: man = optarg; break;
+        case OPT_AMPLITUDE: amp_s = optarg; break;
+        case OPT_FREQUENCY: freq_s = optarg; break;
+        case OPT_JOBS:
+            if (cli_int_in("sweep", "--jobs", optarg, 1, SWEEP_MAX_JOBS, &jobs))
+                return 2;
+            break;
+        case OPT_CORRDUR:
+            if (cli_number("sweep", "--correction-duration", optarg, &sc.correction_duration))
+                return 2;
+            if (!(sc.correction_duration >= 0.0))
+                return cli_usage_error("sweep", "--correction-duration must be >= 0");
+            break;
+        case OPT_FORMAT: format = optarg; break;
+        case OPT_METHOD:
+            if (!strcmp(optarg, "linear"))
+                sc.method = ZMP_SEARCH_LINEAR;
+            else if (!strcmp(optarg, "bisect"))
+                sc.method = ZMP_SEARCH_BISECT;
+            else
+                return cli_usage_error("sweep", "--method is linear or bisect");
+            break;
+        case 'h': sweep_help(stdout); return 0;
+        default: return cli_usage_error("sweep", "bad option");
+        }
+    }
+    if (cli_search_maneuver("sweep", man, &sc))
+        return 2;
+    if (!freq_s)
+        freq_s = cli_default_frequency(&sc);
+    if (!amp_s || !freq_s)
+        return cli_usage_error("sweep", "--amplitude and --frequency are required");
+    sc.preview_max = so.max_preview;
+    const int json = !strcmp(format, "json");
+    if (!json && strcmp(format, "csv"))
+        return cli_usage_error("sweep", "--format is csv or json");
+    static cli_list amps, freqs, speeds;
+    if (cli_list_parse("sweep", "--amplitude", amp_s, &amps) ||
+        cli_list_parse("sweep", "--frequency", freq_s, &freqs) ||
+        cli_list_parse("sweep", "--speed", speed_s ? speed_s : "26.8", &speeds))
+        return 2;
+    const long cells = (long)amps.n * freqs.n * speeds.n;
+    if (cells > CLI_MAX_CELLS)
+        return cli_usage_error("sweep",
+                               "%ld cells (--amplitude x --frequency x --speed), more "
+                               "than %d",
+                               cells, CLI_MAX_CELLS);
+    for (int i = 0; i < freqs.n; i++)
+        if (!(freqs.v[i] > 0.0))
+            return cli_usage_error("sweep", "--frequency values must be positive");
+    for (int i = 0; i < speeds.n; i++)
+        if (!(speeds.v[i] > 0.0))
+            return cli_usage_error("sweep", "--speed values must be positive");
+    zmp_vehicle v;
+    if (cli_vehicle("sweep", so.vehicle, &v))
+        return 1;
+    zmp_scenario probe;
+    if (cli_scen_build("sweep", &so, speeds.v[0], &probe))
+        return 2;
+
+    sweep_job j;
+    memset(&j, 0, sizeof j);
+    j.v = &v;
+    j.so = &so;
+    j.sc = sc;
+    j.mpc = use_mpc ? &mc : NULL;
+    j.amps = &amps;
+    j.freqs = &freqs;
+    j.speeds = &speeds;
+    j.total = (long)amps.n * freqs.n * speeds.n;
+    j.res = calloc((size_t)j.total, sizeof *j.res);
+    j.err = calloc((size_t)j.total, sizeof *j.err);
+    if (!j.res || !j.err) {
+        free(j.res);
+        free(j.err);
+        return cli_error("sweep", "out of memory");
+    }
+    atomic_init(&j.next, 0);
+    atomic_init(&j.done, 0);
+    if (jobs > j.total)
+        jobs = (int)j.total;
+    if (use_mpc && jobs > ZMP_MPC_SLOTS)
+        jobs = ZMP_MPC_SLOTS; /* one generated solver per thread */
+    pthread_t th[SWEEP_MAX_JOBS];
+    const double t0 = now_s();
+    int started = 0;
+    for (int i = 0; i < jobs; i++)
+        if (pthread_create(&th[started], NULL, sweep_worker, &j) == 0)
+            started++;
+    if (started == 0)
+        sweep_worker(&j);
+    const int tty = isatty(2);
+    while (tty && atomic_load(&j.done) < j.total) {
+        const long d = atomic_load(&j.done);
+        const int w = 40, fill = (int)(w * d / j.total);
+        fprintf(stderr, "\r[%.*s%*s] %ld/%ld cells", fill,
+                "########################################", w - fill, "", d, j.total);
+        struct timespec ts = { 0, 100000000 };
+        nanosleep(&ts, NULL);
+    }
+    for (int i = 0; i < started; i++)
+        pthread_join(th[i], NULL);
+    const double wall = now_s() - t0;
+    if (tty)
+        fprintf(stderr, "\r%*s\r", 70, "");
+
+    const int failed = sweep_write(&j, man, use_mpc, so.bank_deg, json);
+    fprintf(stderr, "zmp sweep: %ld cells in %.3f s on %d threads (%.0f cells/s)\n", j.total, wall,
+            started ? started : 1, j.total / wall);
+    free(j.res);
+    free(j.err);
+    return failed;
+}

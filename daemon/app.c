@@ -74,22 +74,22 @@ int zmpd_app_init(zmpd_app *a, const zmpd_config *c, char *err, size_t errlen)
         snprintf(err, errlen, "bad interface name '%s'", a->cfg.interface);
         return -1;
     }
-    if (zmpd_model_build(&a->model[0], &a->cfg, err, errlen) < 0)
+    if (zmpd_tables_build(&a->tables[0], &a->cfg, err, errlen) < 0)
         return -1;
     zmpd_sink sink = { sink_can, &a->can };
-    if (zmpd_monitor_init(&a->mon, &a->cfg, &a->model[0], sink) < 0) {
+    if (zmpd_monitor_init(&a->mon, &a->cfg, &a->tables[0], sink) < 0) {
         snprintf(err, errlen, "bad guard or timing settings");
-        zmpd_model_free(&a->model[0]);
+        zmpd_tables_free(&a->tables[0]);
         return -1;
     }
     a->reload_fd = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
     if (a->reload_fd < 0) {
         snprintf(err, errlen, "eventfd: %s", strerror(errno));
-        zmpd_model_free(&a->model[0]);
+        zmpd_tables_free(&a->tables[0]);
         return -1;
     }
     if (auth_setup(&a->auth, &a->mon, &a->cfg, 1, err, errlen) < 0) {
-        zmpd_model_free(&a->model[0]);
+        zmpd_tables_free(&a->tables[0]);
         return -1;
     }
     a->can.need_fd = a->auth.mode != ZMPD_AUTH_OFF;
@@ -259,8 +259,8 @@ void zmpd_app_on_retry(zmpd_app *a)
 static void *reload_main(void *arg)
 {
     zmpd_app *a = arg;
-    zmpd_model *m = &a->model[1 - a->cur];
-    a->reload_rc = zmpd_model_build(m, &a->cfg, a->reload_err, sizeof a->reload_err);
+    zmpd_tables *m = &a->tables[1 - a->cur];
+    a->reload_rc = zmpd_tables_build(m, &a->cfg, a->reload_err, sizeof a->reload_err);
     uint64_t one = 1;
     while (write(a->reload_fd, &one, sizeof one) < 0 && errno == EINTR)
         ;
@@ -275,7 +275,7 @@ int zmpd_app_reload(zmpd_app *a)
     }
     if (a->reload == ZMPD_RELOAD_READY) {
         /* A built model waits for the end of a correction: rebuild it. */
-        zmpd_model_free(&a->model[1 - a->cur]);
+        zmpd_tables_free(&a->tables[1 - a->cur]);
         a->reload = ZMPD_RELOAD_IDLE;
     }
     zmpd_log(ZMPD_LOG_NOTICE, "reloading %s", a->cfg.vehicle);
@@ -297,12 +297,13 @@ int zmpd_app_try_swap(zmpd_app *a)
     if (a->reload != ZMPD_RELOAD_READY || a->mon.guard.state != ZMP_GUARD_DRIVER)
         return 0;
     const int next = 1 - a->cur;
-    zmpd_monitor_set_model(&a->mon, &a->model[next]);
-    zmpd_model_free(&a->model[a->cur]);
+    zmpd_monitor_set_tables(&a->mon, &a->tables[next]);
+    zmpd_tables_free(&a->tables[a->cur]);
     a->cur = next;
     a->reload = ZMPD_RELOAD_IDLE;
     zmpd_log(ZMPD_LOG_NOTICE, "vehicle '%s' loaded: tables %zu bytes, gains %zu bytes",
-             a->model[next].vehicle.name, a->model[next].table.bytes, a->model[next].gains.bytes);
+             a->tables[next].vehicle.name, a->tables[next].table.bytes,
+             a->tables[next].gains.bytes);
     return 1;
 }
 
@@ -392,8 +393,8 @@ void zmpd_app_free(zmpd_app *a)
         *fds[i] = -1;
     }
     zmpd_monitor_free(&a->mon);
-    zmpd_model_free(&a->model[0]);
-    zmpd_model_free(&a->model[1]);
+    zmpd_tables_free(&a->tables[0]);
+    zmpd_tables_free(&a->tables[1]);
     zmpd_auth_close(&a->auth);
 }
 
@@ -426,16 +427,16 @@ int zmpd_replay(const zmpd_config *c, const char *in, const char *out, int stats
     }
     setvbuf(fp, replay_outbuf, _IOFBF, sizeof replay_outbuf);
 
-    static zmpd_model model;
+    static zmpd_tables tables;
     static zmpd_monitor mon;
     static zmpd_logsink sink;
     static zmpd_auth auth;
     int rc = -1;
-    if (zmpd_model_build(&model, c, err, errlen) < 0)
+    if (zmpd_tables_build(&tables, c, err, errlen) < 0)
         goto done;
     zmpd_logsink_init(&sink, fp, c->interface);
     zmpd_sink s = { zmpd_logsink_write, &sink };
-    if (zmpd_monitor_init(&mon, c, &model, s) < 0) {
+    if (zmpd_monitor_init(&mon, c, &tables, s) < 0) {
         snprintf(err, errlen, "bad guard or timing settings");
         goto done;
     }
@@ -455,7 +456,7 @@ int zmpd_replay(const zmpd_config *c, const char *in, const char *out, int stats
         struct rusage ru;
         if (getrusage(RUSAGE_SELF, &ru) == 0)
             zmpd_log(ZMPD_LOG_NOTICE, "peak RSS %ld KiB, tables %zu bytes, gains %zu bytes",
-                     ru.ru_maxrss, model.table.bytes, model.gains.bytes);
+                     ru.ru_maxrss, tables.table.bytes, tables.gains.bytes);
     }
     rc = 0;
     if (replay_src.err) {
@@ -474,7 +475,7 @@ int zmpd_replay(const zmpd_config *c, const char *in, const char *out, int stats
 done:
     zmpd_monitor_free(&mon);
     zmpd_auth_close(&auth);
-    zmpd_model_free(&model);
+    zmpd_tables_free(&tables);
     if (fp != stdout)
         fclose(fp);
     if (fd > 0)

@@ -21,13 +21,13 @@
  * and the new model is swapped in when no correction runs. */
 typedef enum zmpd_reload_state {
     ZMPD_RELOAD_IDLE = 0,
-    ZMPD_RELOAD_BUILDING, /* the thread owns model[1 - cur] */
+    ZMPD_RELOAD_BUILDING, /* the thread owns tables[1 - cur] */
     ZMPD_RELOAD_READY     /* built: waiting for the end of a correction */
 } zmpd_reload_state;
 
 typedef struct zmpd_app {
     zmpd_config cfg;
-    zmpd_model model[2]; /* current and the one SIGHUP builds */
+    zmpd_tables tables[2]; /* current and the one SIGHUP builds */
     int cur;
     zmpd_reload_state reload;
     int reload_again; /* SIGHUP while building: build once more */

@@ -21,93 +21,6 @@ _Static_assert(ZMPD_STRATEGY_MPC == ZMP_STRATEGY_MPC, "frames.h's copy of ZMP_ST
  * instead of replaying every missed period. */
 #define MAX_TIMER_LAG_NS (2 * NS)
 
-int zmpd_model_build(zmpd_model *m, const zmpd_config *c, char *err, size_t errlen)
-{
-    memset(m, 0, sizeof *m);
-    zmp_error e;
-    int rc = zmp_vehicle_load(c->vehicle, &m->vehicle, &e);
-    if (rc != ZMP_OK) {
-        snprintf(err, errlen, "%s", e.message[0] ? e.message : zmp_strerror(rc));
-        return -1;
-    }
-    zmp_table_config tc;
-    zmp_table_config_default(&tc);
-    tc.kind = c->model;
-    tc.speeds = c->speeds;
-    tc.dt = 0.0;
-    tc.horizons.start = 0.0;
-    if (c->horizon > 0.0) {
-        tc.horizons.n = c->ttl_steps + 1;
-        tc.horizons.step = c->horizon / c->ttl_steps;
-    } else {
-        tc.horizons.n = 1;
-        tc.horizons.step = 0.0;
-    }
-    rc = zmp_table_build(&m->vehicle, &tc, &m->table);
-    if (rc != ZMP_OK) {
-        snprintf(err, errlen, "%s: preview table: %s", c->vehicle, zmp_strerror(rc));
-        zmpd_model_free(m);
-        return -1;
-    }
-    zmp_observer_config oc = c->observer;
-    oc.dt = c->imu_period;
-    oc.speeds = c->speeds;
-    rc = zmp_observer_build(&m->vehicle, &oc, &m->gains);
-    if (rc != ZMP_OK) {
-        snprintf(err, errlen, "%s: observer gains: %s", c->vehicle, zmp_strerror(rc));
-        zmpd_model_free(m);
-        return -1;
-    }
-    if (m->gains.nr != m->table.nr) {
-        snprintf(err, errlen,
-                 "the observer estimates %d states, the tables need %d "
-                 "(use model = roll)",
-                 m->gains.nr, m->table.nr);
-        zmpd_model_free(m);
-        return -1;
-    }
-    if (c->guard.strategy == ZMP_STRATEGY_MPC) {
-        /* The MPC's model: horizon 0 (yZMP now) and the discrete model at
-         * its prediction step, interpolated in speed like the rows. */
-        zmp_mpc_config mc;
-        zmpd_mpc_config(c, &mc);
-        zmp_table_config mt = tc;
-        mt.horizons.n = 1;
-        mt.horizons.step = 0.0;
-        mt.dt = mc.dt;
-        if ((rc = zmp_table_build(&m->vehicle, &mt, &m->mpc_table)) != ZMP_OK) {
-            snprintf(err, errlen, "%s: MPC model table: %s", c->vehicle, zmp_strerror(rc));
-            zmpd_model_free(m);
-            return -1;
-        }
-    }
-    m->n_h = tc.horizons.n;
-    m->h_step = tc.horizons.step;
-    m->built = 1;
-    return 0;
-}
-
-void zmpd_mpc_config(const zmpd_config *c, zmp_mpc_config *mc)
-{
-    zmp_mpc_config_default(mc);
-    /* zmpd's horizon H, in the MPC's steps; one decision per IMU sample */
-    const long h = lround(c->horizon / mc->dt);
-    mc->horizon = h < 1 ? 1 : (h > ZMP_MPC_N ? ZMP_MPC_N : (int)h);
-    mc->period = c->imu_period;
-    /* Plan within the authority of [limits], not beyond it to be cut after:
-     * a cut plan is no longer the one that keeps yZMP within its bound. */
-    mc->max_angle = fmin(mc->max_angle, c->max_angle);
-    mc->max_rate = fmin(mc->max_rate, c->max_rate);
-}
-
-void zmpd_model_free(zmpd_model *m)
-{
-    zmp_table_free(&m->table);
-    zmp_table_free(&m->mpc_table);
-    zmp_observer_free(&m->gains);
-    m->built = 0;
-}
-
 /* ---- output ------------------------------------------------------------ */
 static int emit(zmpd_monitor *m, zmpd_frame *f, int64_t t)
 {
@@ -303,7 +216,7 @@ static void requalifying_sample(zmpd_monitor *m, int64_t t, const char *why)
 
 static void on_sample(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
 {
-    const zmpd_model *md = m->model;
+    const zmpd_tables *md = m->tables;
     m->total.imu++;
     m->imu_samples++;
     /* Without a counter of its own the sample is echoed by its number. */
@@ -816,7 +729,7 @@ void zmpd_monitor_link_lost(zmpd_monitor *m, int err)
              strerror(err < 0 ? -err : err));
 }
 
-int zmpd_monitor_init(zmpd_monitor *m, const zmpd_config *c, const zmpd_model *model,
+int zmpd_monitor_init(zmpd_monitor *m, const zmpd_config *c, const zmpd_tables *tables,
                       zmpd_sink sink)
 {
     memset(m, 0, sizeof *m);
@@ -840,7 +753,7 @@ int zmpd_monitor_init(zmpd_monitor *m, const zmpd_config *c, const zmpd_model *m
      * which may differ from the DBC's nominal cycle. */
     zmpd_trust_init(&m->trust, &tc, m->bind, m->period_ns);
     m->intrusion_hold_ns = (int64_t)llround(c->intrusion_hold * 1e9);
-    zmpd_plaus_init(&m->plaus, &c->plaus, model->vehicle.g);
+    zmpd_plaus_init(&m->plaus, &c->plaus, tables->vehicle.g);
     for (int i = 0; i < ZMPD_RL_COUNT; i++)
         zmpd_ratelimit_init(&m->rl[i], NS);
     zmpd_ratelimit_init(&m->rl[ZMPD_RL_STATE], NS / 10);
@@ -863,7 +776,7 @@ int zmpd_monitor_init(zmpd_monitor *m, const zmpd_config *c, const zmpd_model *m
             return -1;
         }
     }
-    zmpd_monitor_set_model(m, model);
+    zmpd_monitor_set_tables(m, tables);
     return 0;
 }
 
@@ -875,15 +788,15 @@ void zmpd_monitor_free(zmpd_monitor *m)
     m->guard.mpc = NULL;
 }
 
-void zmpd_monitor_set_model(zmpd_monitor *m, const zmpd_model *model)
+void zmpd_monitor_set_tables(zmpd_monitor *m, const zmpd_tables *tables)
 {
     /* The estimate carries over when the new model has the same states
      * (the same physical quantities): a reload is not a restart.  The
      * caller swaps only between corrections, so the guard has none. */
-    if (!m->model || m->model->gains.nr != model->gains.nr)
+    if (!m->tables || m->tables->gains.nr != tables->gains.nr)
         zmp_observer_reset(&m->obs);
-    m->model = model;
-    m->plaus.g = model->vehicle.g;
+    m->tables = tables;
+    m->plaus.g = tables->vehicle.g;
     zmp_guard_reset(&m->guard);
 }
 

@@ -2,7 +2,7 @@
  * monitor.h - zmpd's per-frame pipeline, independent of where frames come
  * from: supervision, observer, current and previewed yZMP, time to lift,
  * the shared guard, and the output frames.  Everything is preallocated:
- * after zmpd_model_build() nothing allocates.
+ * after zmpd_tables_build() nothing allocates.
  */
 #ifndef ZMPD_MONITOR_H
 #define ZMPD_MONITOR_H
@@ -14,27 +14,9 @@
 #include "frames.h"
 #include "log.h"
 #include "plausibility.h"
+#include "tables.h"
 #include "trust.h"
 #include "zmp.h"
-
-/* What a vehicle file turns into at start-up and on SIGHUP. */
-typedef struct zmpd_model {
-    zmp_vehicle vehicle;
-    zmp_table table; /* horizons 0, H/n, ..., H */
-    zmp_observer_gains gains;
-    zmp_table mpc_table; /* strategy mpc: discrete model at the MPC's step */
-    int n_h;             /* number of horizons in the table */
-    double h_step;       /* s; 0 when H = 0 */
-    int built;
-} zmpd_model;
-
-/* ALLOCATES.  On failure the model is left empty (free-able) and err,
- * when not NULL, says why. */
-int zmpd_model_build(zmpd_model *m, const zmpd_config *c, char *err, size_t errlen);
-void zmpd_model_free(zmpd_model *m);
-/* The MPC strategy's settings from zmpd's: horizon H in its steps, one
- * decision per IMU period. */
-void zmpd_mpc_config(const zmpd_config *c, zmp_mpc_config *mc);
 
 /* Totals since start (SIGUSR1, --stats). */
 typedef struct zmpd_counts {
@@ -58,7 +40,7 @@ enum {
 
 typedef struct zmpd_monitor {
     const zmpd_config *cfg;
-    const zmpd_model *model;
+    const zmpd_tables *tables;
     const zmpd_binding *bind; /* cfg->bind, or the built-in zmp.dbc one */
     unsigned required_msgs;   /* messages carrying a required quantity */
     zmpd_sink sink;
@@ -104,13 +86,13 @@ typedef struct zmpd_monitor {
     zmpd_ratelimit rl[ZMPD_RL_COUNT];
 } zmpd_monitor;
 
-int zmpd_monitor_init(zmpd_monitor *m, const zmpd_config *c, const zmpd_model *model,
+int zmpd_monitor_init(zmpd_monitor *m, const zmpd_config *c, const zmpd_tables *tables,
                       zmpd_sink sink);
 /* Gives back what init took (the MPC's solver); safe to call twice. */
 void zmpd_monitor_free(zmpd_monitor *m);
 /* Swap in a rebuilt model (SIGHUP), between corrections: the guard starts
  * over, the estimate carries over (same states). */
-void zmpd_monitor_set_model(zmpd_monitor *m, const zmpd_model *model);
+void zmpd_monitor_set_tables(zmpd_monitor *m, const zmpd_tables *tables);
 /* One received frame (any id, error frames too), at f->t_ns.  A time
  * outside [0, ZMPD_T_MAX_NS], or more than a second before the previous
  * one, drops the frame (counted); less counts as the previous one. */

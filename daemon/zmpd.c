@@ -229,8 +229,8 @@ int main(int argc, char **argv)
     zmpd_log(ZMPD_LOG_NOTICE,
              "zmpd %s: vehicle '%s', horizon %.3f s, strategy %s, "
              "tables %zu bytes, config %s",
-             ZMP_VERSION, app.model[0].vehicle.name, cfg.horizon,
-             zmpd_strategy_name(cfg.guard.strategy), app.model[0].table.bytes, config_used);
+             ZMP_VERSION, app.tables[0].vehicle.name, cfg.horizon,
+             zmpd_strategy_name(cfg.guard.strategy), app.tables[0].table.bytes, config_used);
     if (zmpd_app_setup(&app, err, sizeof err) < 0) {
         zmpd_log(ZMPD_LOG_ERR, "%s", err);
         zmpd_app_free(&app);

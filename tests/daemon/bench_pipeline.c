@@ -26,9 +26,9 @@ int main(int argc, char **argv)
     static zmpd_config cfg;
     zmpd_config_default(&cfg);
     snprintf(cfg.vehicle, sizeof cfg.vehicle, "%s", vehicle);
-    static zmpd_model model;
+    static zmpd_tables tables;
     char err[600];
-    if (zmpd_model_build(&model, &cfg, err, sizeof err) != 0) {
+    if (zmpd_tables_build(&tables, &cfg, err, sizeof err) != 0) {
         fprintf(stderr, "bench_pipeline: %s\n", err);
         return 1;
     }
@@ -36,7 +36,7 @@ int main(int argc, char **argv)
     zsim_config_default(&sc);
     sc.repeat = 300;
     zsim_store st = { in, 0, MAXIN };
-    zsim_frames(&model.vehicle, &sc, zsim_store_frame, &st);
+    zsim_frames(&tables.vehicle, &sc, zsim_store_frame, &st);
     const int n_in = st.n;
     int n_imu = 0;
     for (int i = 0; i < n_in; i++)
@@ -47,7 +47,7 @@ int main(int argc, char **argv)
     static zmpd_monitor mon;
     double best = 1e9;
     for (int rep = 0; rep < 3; rep++) {
-        zmpd_monitor_init(&mon, &cfg, &model, sink);
+        zmpd_monitor_init(&mon, &cfg, &tables, sink);
         struct timespec a, b;
         clock_gettime(CLOCK_MONOTONIC, &a);
         for (int i = 0; i < n_in; i++)
@@ -60,6 +60,6 @@ int main(int argc, char **argv)
     printf("zmpd pipeline: %d frames (%d IMU) in %.3f s: %.0f ns/frame, %.0f ns per IMU "
            "sample with its frames (goal <= 1000 ns/frame) [%lu]\n",
            n_in, n_imu, best, best * 1e9 / n_in, best * 1e9 / n_imu, sum % 10);
-    zmpd_model_free(&model);
+    zmpd_tables_free(&tables);
     return 0;
 }

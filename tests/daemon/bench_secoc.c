@@ -40,8 +40,8 @@ static int drop(void *ctx, const zmpd_frame *f)
     return 0;
 }
 
-static double pipeline_ns(const zmpd_config *cfg, const zmpd_model *model, const zmpd_frame *frames,
-                          zmpd_auth *auth)
+static double pipeline_ns(const zmpd_config *cfg, const zmpd_tables *tables,
+                          const zmpd_frame *frames, zmpd_auth *auth)
 {
     static zmpd_monitor mon;
     unsigned long sum = 0;
@@ -124,9 +124,9 @@ int main(int argc, char **argv)
     static zmpd_config cfg;
     zmpd_config_default(&cfg);
     snprintf(cfg.vehicle, sizeof cfg.vehicle, "%s", vehicle);
-    static zmpd_model model;
+    static zmpd_tables tables;
     char err[600];
-    if (zmpd_model_build(&model, &cfg, err, sizeof err) != 0) {
+    if (zmpd_tables_build(&tables, &cfg, err, sizeof err) != 0) {
         fprintf(stderr, "bench_secoc: %s\n", err);
         return 1;
     }
@@ -134,7 +134,7 @@ int main(int argc, char **argv)
     zsim_config_default(&sc);
     sc.repeat = 150;
     zsim_store st = { in, 0, MAXIN };
-    zsim_frames(&model.vehicle, &sc, zsim_store_frame, &st);
+    zsim_frames(&tables.vehicle, &sc, zsim_store_frame, &st);
     n_in = st.n;
     /* Inputs signed with key 2 of the key file as the bench's zmpd.ini has it. */
     zmpd_secoc_keyfile kf;
@@ -150,16 +150,16 @@ int main(int argc, char **argv)
     for (int i = 0; i < n_in; i++)
         zmpd_secoc_sign(&ik, &p, in[i].id, 0, in[i].data, ++fvs[in[i].id], &secured[i]),
             secured[i].t_ns = in[i].t_ns;
-    const double plain = pipeline_ns(&cfg, &model, in, NULL);
+    const double plain = pipeline_ns(&cfg, &tables, in, NULL);
     zmpd_config_set(&cfg, "secoc", "mode", "inputs+outputs", err, sizeof err);
     zmpd_config_set(&cfg, "secoc", "key_file", keyfile, err, sizeof err);
     static zmpd_auth auth;
-    const double authd = pipeline_ns(&cfg, &model, secured, &auth);
+    const double authd = pipeline_ns(&cfg, &tables, secured, &auth);
     printf("secoc: pipeline in memory, %d frames: %.0f ns/frame classical, %.0f ns/frame "
            "with inputs verified and outputs signed\n",
            n_in, plain, authd);
     zmpd_auth_close(&auth);
-    zmpd_model_free(&model);
+    zmpd_tables_free(&tables);
     zmpd_secoc_key_free(&ik);
     zmpd_secoc_key_free(&k);
     return 0;

@@ -34,7 +34,7 @@ typedef struct frames {
 
 typedef struct fixture {
     zmpd_config cfg;
-    zmpd_model model;
+    zmpd_tables tables;
     zmpd_monitor mon;
     capture out;
     frames straight, turn, attack;
@@ -65,9 +65,9 @@ static int setup(void **state)
     x->cfg.horizon = 0.4;
     x->cfg.guard.strategy = ZMP_STRATEGY_RETURN;
     char err[600];
-    if (zmpd_model_build(&x->model, &x->cfg, err, sizeof err) != 0)
+    if (zmpd_tables_build(&x->tables, &x->cfg, err, sizeof err) != 0)
         fail_msg("%s", err);
-    x->vehicle = x->model.vehicle;
+    x->vehicle = x->tables.vehicle;
     zsim_config sc;
     zsim_config_default(&sc);
     if (zsim_frames(&x->vehicle, &sc, collect, &x->turn) != 0)
@@ -82,7 +82,7 @@ static int setup(void **state)
 static int teardown(void **state)
 {
     fixture *x = *state;
-    zmpd_model_free(&x->model);
+    zmpd_tables_free(&x->tables);
     free(x);
     return 0;
 }
@@ -97,7 +97,7 @@ static outcome run(fixture *x, const frames *in, int sent, const char *name)
 {
     x->out.n = 0;
     zmpd_sink sink = { capture_write, &x->out };
-    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->model, sink), 0);
+    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->tables, sink), 0);
     for (int i = 0; i < in->n; i++)
         zmpd_monitor_frame(&x->mon, &in->f[i]);
     outcome o = { sent, 0, x->mon.total.triggers };

@@ -28,7 +28,7 @@
 
 typedef struct fixture {
     zmpd_config cfg;
-    zmpd_model model;
+    zmpd_tables tables;
     zmpd_monitor mon;
     capture out;
     zmpd_frame in[MAXIN];
@@ -55,14 +55,14 @@ static int setup(void **state)
     x->cfg.horizon = 0.4;
     x->cfg.guard.strategy = ZMP_STRATEGY_RETURN;
     char err[600];
-    if (zmpd_model_build(&x->model, &x->cfg, err, sizeof err) != 0)
+    if (zmpd_tables_build(&x->tables, &x->cfg, err, sizeof err) != 0)
         fail_msg("%s", err);
-    x->vehicle = x->model.vehicle;
+    x->vehicle = x->tables.vehicle;
     zsim_config_default(&x->sim);
     if (zsim_frames(&x->vehicle, &x->sim, collect, x) != 0)
         fail_msg("simulation failed");
     zmpd_sink sink = { capture_write, &x->out };
-    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->model, sink), 0);
+    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->tables, sink), 0);
     *state = x;
     return 0;
 }
@@ -70,7 +70,7 @@ static int setup(void **state)
 static int teardown(void **state)
 {
     fixture *x = *state;
-    zmpd_model_free(&x->model);
+    zmpd_tables_free(&x->tables);
     free(x);
     return 0;
 }
@@ -157,7 +157,7 @@ static void test_sample_clock_ignores_jitter(void **state)
     for (int clock = 1; clock >= 0; clock--) {
         x->cfg.sample_clock = clock;
         x->out.n = 0;
-        assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->model, sink), 0);
+        assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->tables, sink), 0);
         run_all(x);
         const int n_clean = corrections(&x->out, clean, 4096);
         assert_true(n_clean > 10);
@@ -169,7 +169,7 @@ static void test_sample_clock_ignores_jitter(void **state)
             x->in[i].t_ns += (int64_t)(seed >> 33) % (6 * MS) - 3 * MS;
         }
         x->out.n = 0;
-        assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->model, sink), 0);
+        assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->tables, sink), 0);
         run_all(x);
         memcpy(x->in, saved, sizeof(zmpd_frame) * (size_t)x->n_in);
         const int n_jit = corrections(&x->out, jittered, 4096);
@@ -236,7 +236,7 @@ static void test_deterministic(void **state)
     first = x->out;
     zmpd_sink sink = { capture_write, &x->out };
     x->out.n = 0;
-    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->model, sink), 0);
+    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->tables, sink), 0);
     run_all(x);
     assert_int_equal(first.n, x->out.n);
     for (int i = 0; i < first.n; i++) {
@@ -295,7 +295,7 @@ static void test_garbage_changes_nothing(void **state)
     }
     zmpd_sink sink = { capture_write, &x->out };
     x->out.n = 0;
-    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->model, sink), 0);
+    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->tables, sink), 0);
     for (int i = 0; i < n; i++)
         zmpd_monitor_frame(&x->mon, &mixed[i]);
 
@@ -345,7 +345,7 @@ static void rerun(fixture *x)
 {
     zmpd_sink sink = { capture_write, &x->out };
     x->out.n = 0;
-    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->model, sink), 0);
+    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->tables, sink), 0);
     run_all(x);
 }
 
@@ -638,7 +638,7 @@ static void test_strategy_none(void **state)
     fixture *x = *state;
     x->cfg.guard.strategy = ZMP_STRATEGY_NONE;
     zmpd_sink sink = { capture_write, &x->out };
-    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->model, sink), 0);
+    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->tables, sink), 0);
     run_all(x);
     assert_int_equal(count_id(&x->out, ID_CORR), 0);
     assert_true(first_state_time(x, ZMPD_STATE_WARNING) > 0.0);
@@ -651,15 +651,15 @@ static void test_strategy_none(void **state)
 static void test_strategy_mpc(void **state)
 {
     fixture *x = *state;
-    zmpd_model_free(&x->model);
+    zmpd_tables_free(&x->tables);
     x->cfg.guard.strategy = ZMP_STRATEGY_MPC;
     x->cfg.horizon = 0.34;
     char err[600];
-    if (zmpd_model_build(&x->model, &x->cfg, err, sizeof err) != 0)
+    if (zmpd_tables_build(&x->tables, &x->cfg, err, sizeof err) != 0)
         fail_msg("%s", err);
     zmpd_sink sink = { capture_write, &x->out };
     x->out.n = 0;
-    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->model, sink), 0);
+    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->tables, sink), 0);
     allocs = 0;
     run_all(x);
     const long n_alloc = allocs;
@@ -693,11 +693,11 @@ static void test_strategy_mpc(void **state)
 static void mpc_rerun(fixture *x)
 {
     zmpd_monitor_free(&x->mon);
-    zmpd_model_free(&x->model);
+    zmpd_tables_free(&x->tables);
     x->cfg.guard.strategy = ZMP_STRATEGY_MPC;
     x->cfg.horizon = 0.34;
     char err[600];
-    if (zmpd_model_build(&x->model, &x->cfg, err, sizeof err) != 0)
+    if (zmpd_tables_build(&x->tables, &x->cfg, err, sizeof err) != 0)
         fail_msg("%s", err);
     rerun(x);
 }

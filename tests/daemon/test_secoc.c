@@ -505,15 +505,15 @@ static capture plain_out, signed_out;
 
 static void run_pipeline(zmpd_config *c, const zmpd_frame *in, int n, capture *out)
 {
-    static zmpd_model model;
+    static zmpd_tables tables;
     static zmpd_monitor mon;
     static zmpd_auth auth;
     char err[400];
-    if (zmpd_model_build(&model, c, err, sizeof err) != 0)
+    if (zmpd_tables_build(&tables, c, err, sizeof err) != 0)
         fail_msg("%s", err);
     out->n = 0;
     zmpd_sink sink = { capture_write, out };
-    assert_int_equal(zmpd_monitor_init(&mon, c, &model, sink), 0);
+    assert_int_equal(zmpd_monitor_init(&mon, c, &tables, sink), 0);
     if (zmpd_auth_open(&auth, &c->secoc, zmpd_binding_default(), 0, 0, err, sizeof err) != 0)
         fail_msg("%s", err);
     if (auth.mode != ZMPD_AUTH_OFF)
@@ -522,7 +522,7 @@ static void run_pipeline(zmpd_config *c, const zmpd_frame *in, int n, capture *o
         zmpd_monitor_frame(&mon, &in[i]);
     assert_int_equal(mon.total.auth_fail, 0);
     zmpd_auth_close(&auth);
-    zmpd_model_free(&model);
+    zmpd_tables_free(&tables);
 }
 
 static void test_pipeline_signed(void **state)
@@ -585,14 +585,14 @@ static void test_pipeline_signed(void **state)
 
     /* The plain inputs, or inputs signed with the output key, are all
      * dropped when inputs must be signed: no status, no correction. */
-    static zmpd_model model;
+    static zmpd_tables tables;
     static zmpd_monitor mon;
     static zmpd_auth auth;
-    assert_int_equal(zmpd_model_build(&model, &c, err, sizeof err), 0);
+    assert_int_equal(zmpd_tables_build(&tables, &c, err, sizeof err), 0);
     capture *out = &plain_out;
     out->n = 0;
     zmpd_sink sink = { capture_write, out };
-    assert_int_equal(zmpd_monitor_init(&mon, &c, &model, sink), 0);
+    assert_int_equal(zmpd_monitor_init(&mon, &c, &tables, sink), 0);
     assert_int_equal(zmpd_auth_open(&auth, &c.secoc, zmpd_binding_default(), 0, 0, err, sizeof err),
                      0);
     mon.auth = &auth;
@@ -612,7 +612,7 @@ static void test_pipeline_signed(void **state)
     assert_int_equal(auth.rejected[ZMPD_SECOC_NOT_SECURED] + auth.rejected[ZMPD_SECOC_BAD_MAC],
                      (uint64_t)n_in);
     zmpd_auth_close(&auth);
-    zmpd_model_free(&model);
+    zmpd_tables_free(&tables);
     zmpd_secoc_key_free(&in_key);
     zmpd_secoc_key_free(&out_key);
 }

@@ -570,12 +570,12 @@ static void test_sighup_reload(void **state)
     (void)state;
     feed(0, 100); /* before the first correction */
     const int fd = k.fd, cur = app.cur;
-    const zmpd_model *old = app.mon.model;
+    const zmpd_tables *old = app.mon.tables;
     zmpd_app_on_signal(&app, SIGHUP);
     reload_done();
     assert_int_equal(app.cur, 1 - cur);
-    assert_ptr_not_equal(app.mon.model, old);
-    assert_ptr_equal(app.mon.model, &app.model[app.cur]);
+    assert_ptr_not_equal(app.mon.tables, old);
+    assert_ptr_equal(app.mon.tables, &app.tables[app.cur]);
     assert_int_equal(app.can.fd, fd);
     assert_true(app.link_up);
     snprintf(app.cfg.vehicle, sizeof app.cfg.vehicle, "%s", "/nonexistent.ini");

@@ -14,7 +14,7 @@
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 static zmpd_config cfg;
-static zmpd_model model;
+static zmpd_tables tables;
 static zmpd_monitor mon;
 static int ready;
 static int last_corr_active;
@@ -44,7 +44,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         zmpd_config_default(&cfg);
         snprintf(cfg.vehicle, sizeof cfg.vehicle, "%s", ZMP_SRCDIR "/vehicles/gmc2500-1989.ini");
         char err[600];
-        if (zmpd_model_build(&model, &cfg, err, sizeof err) != 0) {
+        if (zmpd_tables_build(&tables, &cfg, err, sizeof err) != 0) {
             fprintf(stderr, "%s\n", err);
             abort();
         }
@@ -52,7 +52,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     zmpd_sink sink = { check_out, NULL };
     last_corr_active = 0;
-    if (zmpd_monitor_init(&mon, &cfg, &model, sink) != 0)
+    if (zmpd_monitor_init(&mon, &cfg, &tables, sink) != 0)
         abort();
     /* 16-byte records: time step in us (3, signed), id selector, len,
      * flags, counter/crc mode, spare, data (8).  The mode byte can make a

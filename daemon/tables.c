@@ -1,0 +1,96 @@
+/*
+ * tables.c - what zmpd builds from a vehicle file at start-up and on SIGHUP:
+ * the preview table over its speeds and horizons, the observer's gains, and
+ * the MPC's model table; the only place in zmpd that allocates.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include "tables.h"
+
+int zmpd_tables_build(zmpd_tables *m, const zmpd_config *c, char *err, size_t errlen)
+{
+    memset(m, 0, sizeof *m);
+    zmp_error e;
+    int rc = zmp_vehicle_load(c->vehicle, &m->vehicle, &e);
+    if (rc != ZMP_OK) {
+        snprintf(err, errlen, "%s", e.message[0] ? e.message : zmp_strerror(rc));
+        return -1;
+    }
+    zmp_table_config tc;
+    zmp_table_config_default(&tc);
+    tc.kind = c->model;
+    tc.speeds = c->speeds;
+    tc.dt = 0.0;
+    tc.horizons.start = 0.0;
+    if (c->horizon > 0.0) {
+        tc.horizons.n = c->ttl_steps + 1;
+        tc.horizons.step = c->horizon / c->ttl_steps;
+    } else {
+        tc.horizons.n = 1;
+        tc.horizons.step = 0.0;
+    }
+    rc = zmp_table_build(&m->vehicle, &tc, &m->table);
+    if (rc != ZMP_OK) {
+        snprintf(err, errlen, "%s: preview table: %s", c->vehicle, zmp_strerror(rc));
+        zmpd_tables_free(m);
+        return -1;
+    }
+    zmp_observer_config oc = c->observer;
+    oc.dt = c->imu_period;
+    oc.speeds = c->speeds;
+    rc = zmp_observer_build(&m->vehicle, &oc, &m->gains);
+    if (rc != ZMP_OK) {
+        snprintf(err, errlen, "%s: observer gains: %s", c->vehicle, zmp_strerror(rc));
+        zmpd_tables_free(m);
+        return -1;
+    }
+    if (m->gains.nr != m->table.nr) {
+        snprintf(err, errlen,
+                 "the observer estimates %d states, the tables need %d "
+                 "(use model = roll)",
+                 m->gains.nr, m->table.nr);
+        zmpd_tables_free(m);
+        return -1;
+    }
+    if (c->guard.strategy == ZMP_STRATEGY_MPC) {
+        /* The MPC's model: horizon 0 (yZMP now) and the discrete model at
+         * its prediction step, interpolated in speed like the rows. */
+        zmp_mpc_config mc;
+        zmpd_mpc_config(c, &mc);
+        zmp_table_config mt = tc;
+        mt.horizons.n = 1;
+        mt.horizons.step = 0.0;
+        mt.dt = mc.dt;
+        if ((rc = zmp_table_build(&m->vehicle, &mt, &m->mpc_table)) != ZMP_OK) {
+            snprintf(err, errlen, "%s: MPC model table: %s", c->vehicle, zmp_strerror(rc));
+            zmpd_tables_free(m);
+            return -1;
+        }
+    }
+    m->n_h = tc.horizons.n;
+    m->h_step = tc.horizons.step;
+    m->built = 1;
+    return 0;
+}
+
+void zmpd_mpc_config(const zmpd_config *c, zmp_mpc_config *mc)
+{
+    zmp_mpc_config_default(mc);
+    /* zmpd's horizon H, in the MPC's steps; one decision per IMU sample */
+    const long h = lround(c->horizon / mc->dt);
+    mc->horizon = h < 1 ? 1 : (h > ZMP_MPC_N ? ZMP_MPC_N : (int)h);
+    mc->period = c->imu_period;
+    /* Plan within the authority of [limits], not beyond it to be cut after:
+     * a cut plan is no longer the one that keeps yZMP within its bound. */
+    mc->max_angle = fmin(mc->max_angle, c->max_angle);
+    mc->max_rate = fmin(mc->max_rate, c->max_rate);
+}
+
+void zmpd_tables_free(zmpd_tables *m)
+{
+    zmp_table_free(&m->table);
+    zmp_table_free(&m->mpc_table);
+    zmp_observer_free(&m->gains);
+    m->built = 0;
+}

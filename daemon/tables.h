@@ -1,0 +1,31 @@
+/*
+ * tables.h - the tables, gains and vehicle zmpd builds from its config and
+ * vehicle file (ALLOCATES), which the per-frame pipeline only reads.
+ */
+#ifndef ZMPD_TABLES_H
+#define ZMPD_TABLES_H
+
+#include <stddef.h>
+#include "config.h"
+#include "zmp.h"
+
+/* What a vehicle file turns into at start-up and on SIGHUP. */
+typedef struct zmpd_tables {
+    zmp_vehicle vehicle;
+    zmp_table table; /* horizons 0, H/n, ..., H */
+    zmp_observer_gains gains;
+    zmp_table mpc_table; /* strategy mpc: discrete model at the MPC's step */
+    int n_h;             /* number of horizons in the table */
+    double h_step;       /* s; 0 when H = 0 */
+    int built;
+} zmpd_tables;
+
+/* ALLOCATES.  On failure the model is left empty (free-able) and err,
+ * when not NULL, says why. */
+int zmpd_tables_build(zmpd_tables *m, const zmpd_config *c, char *err, size_t errlen);
+void zmpd_tables_free(zmpd_tables *m);
+/* The MPC strategy's settings from zmpd's: horizon H in its steps, one
+ * decision per IMU period. */
+void zmpd_mpc_config(const zmpd_config *c, zmp_mpc_config *mc);
+
+#endif

@@ -72,9 +72,12 @@ def collect_diags(link, n=2, timeout=3.0):
 def test_imu_stops_degraded_within_three_cycles_no_correction(zmpd_factory, iface, tmp_path):
     zmpd_factory("-H", "0.4", "-c", faults_config(tmp_path, STALE_CYCLES))
     scn = scenario()
-    # our own IMU frames as the kernel passed them on: their send times
+    # our own IMU and STEERING frames as the kernel passed them on: their
+    # send times on the bus clock
+    imu_id, steer_id = scn.codec.frame_id("IMU"), scn.codec.frame_id("STEERING")
     mon = can.Bus(interface="socketcan", channel=iface,
-                  can_filters=[{"can_id": scn.codec.frame_id("IMU"), "can_mask": 0x7FF}])
+                  can_filters=[{"can_id": imu_id, "can_mask": 0x7FF},
+                               {"can_id": steer_id, "can_mask": 0x7FF}])
     # the manoeuvre in lockstep until zmpd is correcting
     res, link = lockstep(iface, scn, upto=0.6)
     try:
@@ -86,7 +89,8 @@ def test_imu_stops_degraded_within_three_cycles_no_correction(zmpd_factory, ifac
         frames_after = []
         m = mon.recv(0.5)
         while m is not None:           # the last IMU frame of the lockstep part
-            t_last_imu = m.timestamp
+            if m.arbitration_id == imu_id:
+                t_last_imu = m.timestamp
             m = mon.recv(0.0)
         assert t_last_imu is not None
         for k in range(40):            # 0.4 s
@@ -97,6 +101,12 @@ def test_imu_stops_degraded_within_three_cycles_no_correction(zmpd_factory, ifac
             frames_after += link.drain()
         time.sleep(0.05)
         frames_after += link.drain()
+        sent = []                      # the kernel's stamps of the 40 sends
+        m = mon.recv(0.0)
+        while m is not None:
+            if m.arbitration_id == steer_id and m.timestamp > t_last_imu:
+                sent.append(m.timestamp)
+            m = mon.recv(0.0)
         mon.shutdown()
     finally:
         link.close()
@@ -104,12 +114,25 @@ def test_imu_stops_degraded_within_three_cycles_no_correction(zmpd_factory, ifac
     deg = [r for r in statuses if int(r.sig["State"]) == DEGRADED]
     assert deg, "no DEGRADED status after the IMU stopped"
     delay = deg[0].t - t_last_imu
+    # How far the machine itself stalled while zmpd's deadline ran: the
+    # lateness of our own sends, on the same kernel clock as the statuses
+    # (the first against the last IMU frame, the others against the first
+    # on the 10 ms schedule).  Under ASan in an emulated VM on a shared host
+    # the whole guest stops for tens of ms now and then; that is the
+    # machine's delay, not zmpd's, so the bound adds what was measured.
+    assert len(sent) == 40, f"{len(sent)} of our 40 STEERING frames seen"
+    before = [ts for ts in sent if ts <= deg[0].t]
+    stall = max([before[0] - t_last_imu if before else 0.0]
+                + [ts - sent[0] - k * scn.dt for k, ts in enumerate(before)])
     record("imu_stop_degraded", delay_ms=round(delay * 1e3, 2),
-           limit_ms=STALE_CYCLES * scn.dt * 1e3)
-    # stale at 3 cycle times after the last frame (zmpd arms a timer for that
-    # deadline); 25 ms more is the scheduling slack of an emulated, shared
-    # machine
-    assert delay <= STALE_CYCLES * scn.dt + 0.025
+           limit_ms=STALE_CYCLES * scn.dt * 1e3, machine_stall_ms=round(stall * 1e3, 2))
+    # never before the deadline: 3 cycle times after the last frame (zmpd
+    # arms its timer for it; the exact instant is tests/daemon's
+    # test_stale_degraded_recovery, on log time) less the 1 ms the kernel
+    # stamps can disagree by
+    assert delay >= STALE_CYCLES * scn.dt - 0.001
+    # and soon after it: 25 ms of scheduling slack plus the stall measured
+    assert delay <= STALE_CYCLES * scn.dt + 0.025 + max(stall, 0.0)
     # the correction was released at once, and none after
     corr = [r for r in frames_after if r.name == "ZMP_CORRECTION"]
     release = [r for r in corr if not r.sig["Active"]]

@@ -104,15 +104,15 @@ int cli_search_maneuver(const char *cmd, const char *man, zmp_search_config *sc)
 {
     static const struct {
         const char *name;
-        zmp_maneuver m;
+        zmp_strategy m;
         zmp_profile_kind p;
-    } k[] = { { "1", ZMP_MANEUVER_RETURN, ZMP_PROFILE_EVASIVE },
-              { "2", ZMP_MANEUVER_COUNTER, ZMP_PROFILE_EVASIVE },
-              { "fishhook", ZMP_MANEUVER_RETURN, ZMP_PROFILE_FISHHOOK },
-              { "sine-dwell", ZMP_MANEUVER_RETURN, ZMP_PROFILE_SINE_DWELL } };
+    } k[] = { { "1", ZMP_STRATEGY_RETURN, ZMP_PROFILE_EVASIVE },
+              { "2", ZMP_STRATEGY_COUNTER, ZMP_PROFILE_EVASIVE },
+              { "fishhook", ZMP_STRATEGY_RETURN, ZMP_PROFILE_FISHHOOK },
+              { "sine-dwell", ZMP_STRATEGY_RETURN, ZMP_PROFILE_SINE_DWELL } };
     for (size_t i = 0; man && i < sizeof k / sizeof k[0]; i++)
         if (!strcmp(man, k[i].name)) {
-            sc->maneuver = k[i].m;
+            sc->strategy = k[i].m;
             sc->profile = k[i].p;
             return 0;
         }

@@ -39,7 +39,7 @@ _Static_assert(sizeof((zmp_search_ctx *)0)->ad == sizeof((zmp_reduced *)0)->a &&
 
 void zmp_search_config_default(zmp_search_config *c)
 {
-    c->maneuver = ZMP_MANEUVER_RETURN;
+    c->strategy = ZMP_STRATEGY_RETURN;
     c->accept = 0.98;   /* the paper's 0.97-0.98 band */
     c->threshold = 1.0; /* |previewed yZMP| >= T_r/2 */
     c->preview_step = 0.01;
@@ -68,7 +68,7 @@ int zmp_search_init(zmp_search_ctx *ctx, const zmp_vehicle *v, const zmp_scenari
     if (!ctx || !v || !s || !c || !(s->dt > 0.0) || !(c->preview_step > 0.0) ||
         !(c->preview_max >= 0.0) || !(c->accept > 0.0) || !(c->correction_duration >= 0.0) ||
         c->profile < ZMP_PROFILE_NONE || c->profile > ZMP_PROFILE_SINE_DWELL ||
-        (c->maneuver != ZMP_MANEUVER_RETURN && c->maneuver != ZMP_MANEUVER_COUNTER))
+        (c->strategy != ZMP_STRATEGY_RETURN && c->strategy != ZMP_STRATEGY_COUNTER))
         return ZMP_E_INVAL;
     /* Bounded as a double first: lround of an overflowing quotient is
      * unspecified (LONG_MIN on x86, which would pass the test below). */
@@ -161,9 +161,8 @@ static int driver_run(zmp_search_ctx *c, const zmp_profile *driver, cell *cl)
     if (n > ZMP_SIM_MAX_SAMPLES)
         return ZMP_E_TOO_LONG;
 
-    zmp_paper_guard(c->cfg.maneuver == ZMP_MANEUVER_COUNTER ? ZMP_STRATEGY_COUNTER
-                                                            : ZMP_STRATEGY_RETURN,
-                    c->cfg.threshold, driver->amplitude, corr, c->trim_delta, &cl->guard);
+    zmp_paper_guard(c->cfg.strategy, c->cfg.threshold, driver->amplitude, corr, c->trim_delta,
+                    &cl->guard);
 
     c->n = (int)n;
     memcpy(c->xs[0], c->x0, sizeof c->x0);

@@ -435,12 +435,6 @@ typedef struct zmp_scenario {
     zmp_initial initial;
 } zmp_scenario;
 
-typedef enum zmp_maneuver {
-    ZMP_MANEUVER_NONE = 0,   /* driver profile only, no correction */
-    ZMP_MANEUVER_RETURN = 1, /* Eq. 26 + correction #1 */
-    ZMP_MANEUVER_COUNTER = 2 /* Eq. 26 + correction #2 */
-} zmp_maneuver;
-
 typedef struct zmp_sim_sample {
     double t, steer, yzmp_now, yzmp_preview; /* normalised yZMP */
     zmp_guard_state state;
@@ -532,7 +526,7 @@ typedef enum zmp_search_method {
 } zmp_search_method;
 
 typedef struct zmp_search_config {
-    zmp_maneuver maneuver; /* RETURN or COUNTER */
+    zmp_strategy strategy; /* the correction: RETURN (#1) or COUNTER (#2) */
     double accept;         /* peak below this counts as prevented, 0.98 */
     double threshold;      /* trigger level, 1.0 */
     double preview_step;   /* 0.01 s */

@@ -8,7 +8,7 @@
 
 #include <string.h>
 
-static zmp_search_ctx *ctx_method(const zmp_vehicle *v, zmp_maneuver man, zmp_model_kind kind,
+static zmp_search_ctx *ctx_method(const zmp_vehicle *v, zmp_strategy man, zmp_model_kind kind,
                                   double max_preview, zmp_search_method method)
 {
     zmp_search_ctx *c = malloc(zmp_search_size());
@@ -18,14 +18,14 @@ static zmp_search_ctx *ctx_method(const zmp_vehicle *v, zmp_maneuver man, zmp_mo
     s.kind = kind;
     zmp_search_config sc;
     zmp_search_config_default(&sc);
-    sc.maneuver = man;
+    sc.strategy = man;
     sc.preview_max = max_preview;
     sc.method = method;
     ck_assert_int_eq(zmp_search_init(c, v, &s, &sc), ZMP_OK);
     return c;
 }
 
-static zmp_search_ctx *ctx_for(const zmp_vehicle *v, zmp_maneuver man, zmp_model_kind kind,
+static zmp_search_ctx *ctx_for(const zmp_vehicle *v, zmp_strategy man, zmp_model_kind kind,
                                double max_preview)
 {
     return ctx_method(v, man, kind, max_preview, ZMP_SEARCH_LINEAR);
@@ -68,7 +68,7 @@ END_TEST
 START_TEST(paper_fig5_case)
 {
     const zmp_vehicle v = gmc();
-    zmp_search_ctx *c = ctx_for(&v, ZMP_MANEUVER_RETURN, ZMP_MODEL_ROLL, 1.5);
+    zmp_search_ctx *c = ctx_for(&v, ZMP_STRATEGY_RETURN, ZMP_MODEL_ROLL, 1.5);
     zmp_search_result r;
     ck_assert_int_eq(zmp_search_cell(c, -8.5 * DEG, 0.55, &r), ZMP_OK);
     ck_assert_int_eq(r.status, ZMP_SEARCH_FOUND);
@@ -95,7 +95,7 @@ START_TEST(search_agrees_with_full_simulation)
     const zmp_vehicle v = gmc();
     static const double cells[3][2] = { { -8.5, 0.55 }, { -23, 0.16 }, { -12, 0.9 } };
     for (int man = 1; man <= 2; man++) {
-        zmp_search_ctx *c = ctx_for(&v, (zmp_maneuver)man, ZMP_MODEL_ROLL, 1.5);
+        zmp_search_ctx *c = ctx_for(&v, (zmp_strategy)man, ZMP_MODEL_ROLL, 1.5);
         for (int i = 0; i < 3; i++) {
             zmp_search_result r;
             zmp_search_cell(c, cells[i][0] * DEG, cells[i][1], &r);
@@ -119,14 +119,14 @@ END_TEST
 START_TEST(statuses)
 {
     const zmp_vehicle v = gmc();
-    zmp_search_ctx *c = ctx_for(&v, ZMP_MANEUVER_RETURN, ZMP_MODEL_ROLL, 1.5);
+    zmp_search_ctx *c = ctx_for(&v, ZMP_STRATEGY_RETURN, ZMP_MODEL_ROLL, 1.5);
     zmp_search_result r;
     zmp_search_cell(c, -2.0 * DEG, 0.5, &r); /* mild: never reaches 1 */
     ck_assert_int_eq(r.status, ZMP_SEARCH_NO_ROLLOVER);
     ck_assert_double_lt(r.peak_uncorrected, 1.0);
     ck_assert_double_eq(r.min_preview, -1.0);
     free(c);
-    c = ctx_for(&v, ZMP_MANEUVER_RETURN, ZMP_MODEL_ROLL, 0.2);
+    c = ctx_for(&v, ZMP_STRATEGY_RETURN, ZMP_MODEL_ROLL, 0.2);
     zmp_search_cell(c, -23.0 * DEG, 0.16, &r); /* needs ~0.64 s, allowed 0.2 */
     ck_assert_int_eq(r.status, ZMP_SEARCH_NOT_PREVENTABLE);
     ck_assert_double_eq(r.peak_at_min_preview, -1.0);
@@ -139,9 +139,9 @@ START_TEST(bisection_equals_linear_scan)
 {
     const zmp_vehicle v = gmc();
     for (int man = 1; man <= 2; man++) {
-        zmp_search_ctx *lin = ctx_for(&v, (zmp_maneuver)man, ZMP_MODEL_ROLL, 1.5);
+        zmp_search_ctx *lin = ctx_for(&v, (zmp_strategy)man, ZMP_MODEL_ROLL, 1.5);
         zmp_search_ctx *bis =
-            ctx_method(&v, (zmp_maneuver)man, ZMP_MODEL_ROLL, 1.5, ZMP_SEARCH_BISECT);
+            ctx_method(&v, (zmp_strategy)man, ZMP_MODEL_ROLL, 1.5, ZMP_SEARCH_BISECT);
         int cells = 0;
         for (double a = -24; a <= -2; a += 2) {
             for (double f = 0.15; f <= 1.2; f += 0.075) {
@@ -245,7 +245,7 @@ START_TEST(paper_trends)
     /* The largest preview of the paper's range is 0.66 s at (-23, 0.16)
      * (+/- 0.03); preview falls with frequency, rises with amplitude. */
     const zmp_vehicle v = gmc();
-    zmp_search_ctx *c = ctx_for(&v, ZMP_MANEUVER_RETURN, ZMP_MODEL_ROLL, 1.5);
+    zmp_search_ctx *c = ctx_for(&v, ZMP_STRATEGY_RETURN, ZMP_MODEL_ROLL, 1.5);
     zmp_search_result r, lo_f, hi_f, small;
     zmp_search_cell(c, -23 * DEG, 0.16, &r);
     ck_assert_double_eq_tol(r.min_preview, 0.66, 0.03 + 1e-9);
@@ -256,7 +256,7 @@ START_TEST(paper_trends)
     ck_assert_double_lt(small.min_preview, lo_f.min_preview);
     free(c);
     /* tire lag adds a little preview at highway speed (paper: 0.01-0.02 s) */
-    zmp_search_ctx *cl = ctx_for(&v, ZMP_MANEUVER_RETURN, ZMP_MODEL_ROLL_LAG, 1.5);
+    zmp_search_ctx *cl = ctx_for(&v, ZMP_STRATEGY_RETURN, ZMP_MODEL_ROLL_LAG, 1.5);
     zmp_search_result rl;
     zmp_search_cell(cl, -23 * DEG, 0.16, &rl);
     ck_assert_double_ge(rl.min_preview, r.min_preview);
@@ -293,9 +293,9 @@ START_TEST(bad_search_arguments)
     sc.preview_max = 10.0; /* more previews than ZMP_SIM_MAX_PREVIEWS */
     ck_assert_int_eq(zmp_search_init(c, &v, &s, &sc), ZMP_E_TOO_LONG);
     sc.preview_max = 1.5;
-    sc.maneuver = ZMP_MANEUVER_NONE;
+    sc.strategy = ZMP_STRATEGY_NONE; /* a search needs a correction */
     ck_assert_int_eq(zmp_search_init(c, &v, &s, &sc), ZMP_E_INVAL);
-    sc.maneuver = ZMP_MANEUVER_RETURN;
+    sc.strategy = ZMP_STRATEGY_RETURN;
     ck_assert_int_eq(zmp_search_init(c, &v, &s, &sc), ZMP_OK);
     int np = -1;
     ck_assert_int_eq(zmp_search_previews(c, &np), ZMP_OK);

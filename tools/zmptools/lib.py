@@ -139,7 +139,7 @@ class SimSummary(ctypes.Structure):
 
 
 class SearchConfig(ctypes.Structure):
-    _fields_ = [("maneuver", _I), ("accept", _D), ("threshold", _D),
+    _fields_ = [("strategy", _I), ("accept", _D), ("threshold", _D),
                 ("preview_step", _D), ("preview_max", _D), ("method", _I),
                 ("profile", _I), ("correction_duration", _D)]
 
@@ -534,7 +534,7 @@ class Search:
 
     def __init__(self, v: Vehicle, speed: float = 26.8, bank: float = math.radians(8.0),
                  dt: float = 1e-3, kind: int = MODEL_ROLL, accept: float = 0.98,
-                 preview_step: float = 0.01, preview_max: float = 1.5, maneuver: int = 1):
+                 preview_step: float = 0.01, preview_max: float = 1.5, strategy: int = 1):
         L = lib()
         # doubles: the context's alignment is a double's, as malloc's is
         self._mem = (_D * ((L.zmp_search_size() + 7) // 8))()
@@ -544,7 +544,7 @@ class Search:
         scn.duration, scn.initial = 0.0, INITIAL_ZERO
         cfg = SearchConfig()
         L.zmp_search_config_default(ctypes.byref(cfg))
-        cfg.maneuver, cfg.accept = maneuver, accept   # 1: ZMP_MANEUVER_RETURN
+        cfg.strategy, cfg.accept = strategy, accept   # 1: ZMP_STRATEGY_RETURN (#1)
         cfg.preview_step, cfg.preview_max = preview_step, preview_max
         cfg.method = 0                                 # the paper's upward scan
         _check(L.zmp_search_init(self._mem, ctypes.byref(v), ctypes.byref(scn),

@@ -226,7 +226,11 @@ void zmpd_app_on_can(zmpd_app *a)
         return;
     zmpd_source src = { zmpd_can_read, &a->can };
     int r = zmpd_pump(src, &a->mon, ZMPD_RX_BATCH);
-    zmpd_monitor_kernel_drops(&a->mon, a->clock(), zmpd_can_take_drops(&a->can));
+    /* The clock only when there is something to log: it is a system call
+     * where the clocksource has no vDSO (VMs), and this runs per wakeup. */
+    const uint32_t drops = zmpd_can_take_drops(&a->can);
+    if (drops)
+        zmpd_monitor_kernel_drops(&a->mon, a->clock(), drops);
     if (r < 0)
         link_lost(a, r < -1 ? r : -ENODEV);
     zmpd_app_try_swap(a);

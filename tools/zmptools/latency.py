@@ -191,6 +191,27 @@ def strace_calls(p, out: Path):
     return None
 
 
+def strace_clock_calls(out: Path) -> int:
+    """clock_gettime calls in a finished strace -c summary: system calls only
+    where the clocksource has no vDSO (hpet, acpi_pm: the TCG guest's), free
+    on a vehicle's TSC."""
+    if not out.exists():
+        return 0
+    for line in out.read_text().splitlines():
+        f = line.split()
+        if f and f[-1] == "clock_gettime":
+            return int(f[3])
+    return 0
+
+
+def clocksource() -> str:
+    try:
+        return Path("/sys/devices/system/clocksource/clocksource0/"
+                    "current_clocksource").read_text().strip()
+    except OSError:
+        return "?"
+
+
 def stop(p):
     p.send_signal(signal.SIGTERM)
     try:
@@ -266,7 +287,11 @@ def main(argv=None) -> int:
     per = a.strace_frames
     res["syscalls_per_sample"] = {"zmpd": z_calls / per if z_calls is not None else None,
                                   "echo": e_calls / per if e_calls is not None else None,
-                                  "frames_per_sample": 3}
+                                  "frames_per_sample": 3,
+                                  "clocksource": clocksource()}
+    if z_calls is not None:
+        res["syscalls_per_sample"]["zmpd_without_clock"] = \
+            (z_calls - strace_clock_calls(out / "strace-zmpd.txt")) / per
     (out / "latency.json").write_text(json.dumps(res, indent=1) + "\n")
     print(f"latency IMU -> answer on {a.iface} ({a.frames} frames, kernel timestamps)")
     print(f"  {'':24s} {'p50 us':>8s} {'p99 us':>8s}")
@@ -277,7 +302,9 @@ def main(argv=None) -> int:
     sc = res["syscalls_per_sample"]
     if sc["zmpd"] is not None:
         print(f"  system calls per sample (3 input frames, strace -c): zmpd {sc['zmpd']:.2f}, "
-              f"zmp-echo {sc['echo']:.2f}")
+              f"zmp-echo {sc['echo']:.2f}; zmpd without clock_gettime "
+              f"{sc['zmpd_without_clock']:.2f} (clocksource {sc['clocksource']}: "
+              f"{'system calls' if sc['clocksource'] in ('hpet', 'acpi_pm') else 'vDSO'})")
     print(f"  python-can + cantools monitor: {res['python_monitor_us']['cpu_us_per_frame']:.0f} us "
           f"CPU per frame received (receive, decode, Crc; an answer per IMU frame)")
     return 0

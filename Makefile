@@ -64,6 +64,15 @@ FUZZ_CC      ?= clang
 FUZZ_SECONDS ?= 60
 FUZZ_SAN     := -fsanitize=address,undefined,float-cast-overflow,fuzzer \
     -fno-sanitize-recover=undefined,float-cast-overflow
+# $(call fuzz_run,NAME,BINARY,MAX_LEN): one libFuzzer target for FUZZ_SECONDS
+# on its seeds (tests/fuzz/corpus_NAME) and what it found before
+# (build/fuzz/corpus_NAME); the log's last lines, its status the fuzzer's.
+define fuzz_run
+@mkdir -p build/fuzz/corpus_$(1)
+@rc=0; $(2) -max_total_time=$(FUZZ_SECONDS) -max_len=$(3) -print_final_stats=1 \
+    build/fuzz/corpus_$(1) tests/fuzz/corpus_$(1) > build/fuzz/$(1).log 2>&1 || rc=$$?; \
+    tail -8 build/fuzz/$(1).log; exit $$rc
+endef
 INIH_LIBS  := $(shell $(PKG_CONFIG) --libs inih 2>/dev/null || echo -linih)
 
 .PHONY: all check bench install uninstall clean deps

@@ -38,7 +38,4 @@ $(INPUT_FUZZ): tests/fuzz/fuzz_input.c cli/zmp_input.c cli/zmp_cli.h $(LIB_SRC) 
 .PHONY: fuzz fuzz-input
 fuzz: fuzz-input
 fuzz-input: $(INPUT_FUZZ)
-	@mkdir -p build/fuzz/corpus_input
-	@rc=0; $(INPUT_FUZZ) -max_total_time=$(FUZZ_SECONDS) -max_len=8192 -print_final_stats=1 \
-	    build/fuzz/corpus_input tests/fuzz/corpus_input > build/fuzz/input.log 2>&1 || rc=$$?; \
-	    tail -8 build/fuzz/input.log; exit $$rc
+	$(call fuzz_run,input,$(INPUT_FUZZ),8192)

@@ -108,7 +108,4 @@ $(LIB_FUZZ): tests/fuzz/fuzz_vehicle.c $(LIB_SRC) $(OSQP_SRC) lib/*.h
 .PHONY: fuzz fuzz-vehicle
 fuzz: fuzz-vehicle
 fuzz-vehicle: $(LIB_FUZZ)
-	@mkdir -p build/fuzz/corpus_vehicle
-	@rc=0; $(LIB_FUZZ) -max_total_time=$(FUZZ_SECONDS) -max_len=4096 -print_final_stats=1 \
-	    build/fuzz/corpus_vehicle tests/fuzz/corpus_vehicle > build/fuzz/vehicle.log 2>&1 || rc=$$?; \
-	    tail -8 build/fuzz/vehicle.log; exit $$rc
+	$(call fuzz_run,vehicle,$(LIB_FUZZ),4096)

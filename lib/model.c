@@ -161,6 +161,34 @@ int zmp_model_build(const zmp_vehicle *v, zmp_model_kind kind, double u, zmp_mod
     return ZMP_OK;
 }
 
+/* The yaw moment enters the yaw row of Eq. (5)'s M qdot + N q = F u as one
+ * more column of F, [0 0 1 0]': its interior column is M^-1 e_yaw.  The
+ * steering column stays; the bank column is replaced, with its h_sr weight
+ * on yZMP (the moment has none: it moves yZMP only through the states and,
+ * via c_acc, their derivatives). */
+int zmp_model_yaw_moment(const zmp_vehicle *v, const zmp_model *m, zmp_model *out)
+{
+    if (!v || !m || !out || !(m->u > 0.0))
+        return ZMP_E_INVAL;
+    const int rigid = m->kind == ZMP_MODEL_RIGID;
+    double M[4 * 4], e[4] = { 0, 0, 1.0, 0 };
+    zmp_model_mass(v, m->kind, M);
+    const int rc = zmp_la_solve(4, M, e, 1);
+    if (rc != ZMP_OK)
+        return rc;
+    if (rigid)
+        e[2] = e[3] = 0.0;
+    static const int q2x[4] = { ZMP_X_V, ZMP_X_R, ZMP_X_PHIDOT, ZMP_X_PHI };
+    zmp_model o = *m;
+    for (int i = 0; i < ZMP_NX_MAX; i++)
+        o.B[i][ZMP_U_BANK] = 0.0;
+    for (int i = 0; i < 4; i++)
+        o.B[q2x[i]][ZMP_U_BANK] = e[i];
+    o.d_pos[ZMP_U_BANK] = 0.0;
+    *out = o;
+    return ZMP_OK;
+}
+
 int zmp_model_reduced_index(zmp_model_kind kind, int idx[ZMP_NR_MAX], int *nr)
 {
     if (!idx || !nr)

@@ -175,6 +175,12 @@ typedef struct zmp_model {
 } zmp_model;
 
 int zmp_model_build(const zmp_vehicle *v, zmp_model_kind kind, double u, zmp_model *out);
+/* Braking (docs/braking.md): the same model with its second input the yaw
+ * moment of differential braking, N m about the vertical axis (sign of a
+ * positive r), in place of the bank; the steering input stays.  Everything
+ * built from a model (discretisation, preview rows, tables) then gives the
+ * yaw moment's part, added to the bank model's by superposition. */
+int zmp_model_yaw_moment(const zmp_vehicle *v, const zmp_model *m, zmp_model *out);
 /* Reduced state index list of a model: idx[i] is the full-state index of
  * reduced state i; *nr is 4 or 6. */
 int zmp_model_reduced_index(zmp_model_kind kind, int idx[ZMP_NR_MAX], int *nr);

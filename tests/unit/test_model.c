@@ -24,6 +24,41 @@ START_TEST(roll_model_matches_reference)
 }
 END_TEST
 
+/* The yaw moment's column against Eq. (5)'s mass matrix assembled here from
+ * the vehicle's numbers: a unit moment from rest accelerates the body so that
+ * M qdot = [0 0 1 0]'; the steering column and the state matrix are the
+ * model's; a positive moment turns the vehicle with positive r. */
+START_TEST(yaw_moment_column_solves_eq5)
+{
+    const zmp_vehicle v = gmc();
+    zmp_model m, b;
+    ck_assert_int_eq(zmp_model_build(&v, ZMP_MODEL_ROLL, 26.8, &m), ZMP_OK);
+    ck_assert_int_eq(zmp_model_yaw_moment(&v, &m, &b), ZMP_OK);
+    const double Vd = b.B[ZMP_X_V][1], rd = b.B[ZMP_X_R][1], pdd = b.B[ZMP_X_PHIDOT][1];
+    const double msh = v.m_s * v.h_sr, tol = 1e-9 / v.i_zz;
+    ck_assert_double_eq_tol(v.m * Vd + msh * pdd, 0.0, tol * v.m);
+    ck_assert_double_eq_tol(msh * Vd - v.i_xz * rd + (v.i_xx + msh * v.h_sr) * pdd, 0.0,
+                            tol * v.i_xx);
+    ck_assert_double_eq_tol(v.i_zz * rd - v.i_xz * pdd, 1.0, 1e-9);
+    ck_assert(b.B[ZMP_X_PHI][1] == 0.0 && b.B[ZMP_X_Y][1] == 0.0 && b.d_pos[1] == 0.0);
+    for (int i = 0; i < ZMP_NX_MAX; i++) {
+        ck_assert(b.B[i][0] == m.B[i][0]);
+        for (int j = 0; j < ZMP_NX_MAX; j++)
+            ck_assert(b.A[i][j] == m.A[i][j]);
+    }
+    double xs[ZMP_NX_MAX];
+    const double u[ZMP_NU] = { 0.0, 1000.0 };
+    ck_assert_int_eq(zmp_model_steady(&b, u, xs), ZMP_OK);
+    ck_assert_double_gt(xs[ZMP_X_R], 0.0);
+    /* rigid: no roll, r' = M_z / I_zz */
+    ck_assert_int_eq(zmp_model_build(&v, ZMP_MODEL_RIGID, 26.8, &m), ZMP_OK);
+    ck_assert_int_eq(zmp_model_yaw_moment(&v, &m, &b), ZMP_OK);
+    ck_assert_double_eq_tol(b.B[ZMP_X_R][1], 1.0 / v.i_zz, 1e-12);
+    ck_assert(b.B[ZMP_X_V][1] == 0.0 && b.B[ZMP_X_PHIDOT][1] == 0.0);
+    ck_assert_int_eq(zmp_model_yaw_moment(NULL, &m, &b), ZMP_E_INVAL);
+}
+END_TEST
+
 START_TEST(lag_model_matches_reference)
 {
     const zmp_vehicle v = gmc();
@@ -486,6 +521,7 @@ int main(void)
     tcase_add_test(pre, series_and_euler_sum);
     tcase_add_test(pre, lag_reduces_to_roll_model);
     tcase_add_test(pre, preview_rows_match_reference);
+    tcase_add_test(pre, yaw_moment_column_solves_eq5);
     tcase_add_test(pre, reduced_model_is_the_interior_block);
     suite_add_tcase(s, pre);
     return run_suite(s);

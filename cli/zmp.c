@@ -269,6 +269,8 @@ const char *cli_guard_state_name(zmp_guard_state s)
     case ZMP_GUARD_COUNTERING: return "COUNTERING";
     case ZMP_GUARD_HOLD: return "HOLD";
     case ZMP_GUARD_MPC: return "MPC";
+    case ZMP_GUARD_BRAKING: return "BRAKING";
+    case ZMP_GUARD_BRAKE_RELEASE: return "BRAKE_RELEASE";
     }
     return "?";
 }

@@ -88,15 +88,15 @@ static int sim_sink(void *ctx, const zmp_sim_sample *s)
     return 0;
 }
 
+/* The library's one table of names; with --input only the steering
+ * strategies that need no state (mpc is an option of its own). */
 static int parse_strategy(const char *s, zmp_strategy *out)
 {
-    static const char *const names[] = { "none", "return", "counter", "counter-only" };
-    for (int i = 0; i < 4; i++)
-        if (!strcmp(s, names[i])) {
-            *out = (zmp_strategy)i;
-            return 0;
-        }
-    return -1;
+    zmp_strategy st;
+    if (zmp_strategy_parse(s, &st) != ZMP_OK || st > ZMP_STRATEGY_COUNTER_ONLY)
+        return -1;
+    *out = st;
+    return 0;
 }
 
 static void sim_summary_print(FILE *sf, const zmp_sim_summary *s, int mpc)

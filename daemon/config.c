@@ -51,24 +51,21 @@ int zmpd_seccomp_parse(const char *s)
     return -1;
 }
 
-/* counter-only (Fig. 12b) is an analysis case, not something to run on a truck */
-static const char *const strategy_names[] = { [ZMP_STRATEGY_NONE] = "none",
-                                              [ZMP_STRATEGY_RETURN] = "return",
-                                              [ZMP_STRATEGY_COUNTER] = "counter",
-                                              [ZMP_STRATEGY_MPC] = "mpc" };
-#define N_STRATEGIES (int)(sizeof strategy_names / sizeof strategy_names[0])
-
+/* The library's one table of names; counter-only (Fig. 12b) is an analysis
+ * case, not something to run on a truck, and the brake strategies wait for
+ * zmpd to carry a brake request on the bus. */
 const char *zmpd_strategy_name(zmp_strategy s)
 {
-    return (int)s >= 0 && (int)s < N_STRATEGIES && strategy_names[s] ? strategy_names[s] : "?";
+    return s == ZMP_STRATEGY_COUNTER_ONLY ? "?" : zmp_strategy_name(s);
 }
 
 int zmpd_strategy_parse(const char *s)
 {
-    for (int i = 0; i < N_STRATEGIES; i++)
-        if (strategy_names[i] && strcmp(s, strategy_names[i]) == 0)
-            return i;
-    return -1;
+    zmp_strategy st;
+    if (zmp_strategy_parse(s, &st) != ZMP_OK || st == ZMP_STRATEGY_COUNTER_ONLY ||
+        st == ZMP_STRATEGY_BRAKE || st == ZMP_STRATEGY_BRAKE_STEER)
+        return -1;
+    return (int)st;
 }
 
 static int num(const char *v, double *out)

@@ -20,6 +20,36 @@ void zmp_guard_config_default(zmp_guard_config *c)
     c->counter_amplitude = 0.0; /* 0: mirror the steering at the trigger */
     c->rest = 0.0;
     c->latch = 0;
+    c->brake_force_max = 0.0; /* the vehicle's cap */
+    c->brake_tau = 0.12;
+    c->brake_duration = 3.0;
+}
+
+/* counter-only (Fig. 12b) is an analysis case; zmpd refuses it itself */
+static const char *const strategy_names[] = { [ZMP_STRATEGY_NONE] = "none",
+                                              [ZMP_STRATEGY_RETURN] = "return",
+                                              [ZMP_STRATEGY_COUNTER] = "counter",
+                                              [ZMP_STRATEGY_COUNTER_ONLY] = "counter-only",
+                                              [ZMP_STRATEGY_MPC] = "mpc",
+                                              [ZMP_STRATEGY_BRAKE] = "brake",
+                                              [ZMP_STRATEGY_BRAKE_STEER] = "brake+steer" };
+#define N_STRATEGIES (int)(sizeof strategy_names / sizeof strategy_names[0])
+
+const char *zmp_strategy_name(zmp_strategy s)
+{
+    return (int)s >= 0 && (int)s < N_STRATEGIES ? strategy_names[s] : "?";
+}
+
+int zmp_strategy_parse(const char *name, zmp_strategy *out)
+{
+    if (!name || !out)
+        return ZMP_E_INVAL;
+    for (int i = 0; i < N_STRATEGIES; i++)
+        if (strcmp(name, strategy_names[i]) == 0) {
+            *out = (zmp_strategy)i;
+            return ZMP_OK;
+        }
+    return ZMP_E_INVAL;
 }
 
 void zmp_paper_guard(zmp_strategy strategy, double threshold, double amplitude, double correction,
@@ -39,7 +69,11 @@ int zmp_guard_init(zmp_guard *g, const zmp_guard_config *c)
 {
     if (!g || !c || !(c->threshold > 0.0) || !(c->duration > 0.0) || !isfinite(c->warn) ||
         !isfinite(c->rest) || !(c->counter_amplitude >= 0.0) || c->strategy < ZMP_STRATEGY_NONE ||
-        c->strategy > ZMP_STRATEGY_MPC)
+        c->strategy > ZMP_STRATEGY_BRAKE)
+        return ZMP_E_INVAL; /* BRAKE_STEER: the two-input MPC is not built */
+    if (c->strategy == ZMP_STRATEGY_BRAKE &&
+        (!(c->brake_force_max >= 0.0) || !isfinite(c->brake_force_max) || !(c->brake_tau > 0.0) ||
+         !isfinite(c->brake_tau) || !(c->brake_duration > 0.0) || !isfinite(c->brake_duration)))
         return ZMP_E_INVAL;
     memset(g, 0, sizeof *g);
     g->cfg = *c;
@@ -54,6 +88,7 @@ void zmp_guard_reset(zmp_guard *g)
     g->state = ZMP_GUARD_DRIVER;
     g->side = 0;
     g->t_solve = -1.0;
+    g->brake_blocked = 0; /* the brake request drops at once */
 }
 
 int zmp_guard_attach_mpc(zmp_guard *g, zmp_mpc *m)
@@ -71,6 +106,8 @@ double zmp_guard_command(const zmp_guard *g, double t, double driver_steer)
     case ZMP_GUARD_COUNTERING: return zmp_halfcos(g->from, g->to, g->t0, g->cfg.duration, t);
     case ZMP_GUARD_HOLD: return g->cfg.rest;
     case ZMP_GUARD_MPC: return g->mpc_delta;
+    case ZMP_GUARD_BRAKING:
+    case ZMP_GUARD_BRAKE_RELEASE: /* braking leaves the steering to the driver */
     case ZMP_GUARD_DRIVER:
     default: return driver_steer;
     }
@@ -88,6 +125,100 @@ static void start(zmp_guard *g, zmp_guard_state s, double t, double from, double
     g->corrections++;
 }
 
+/* The brake request as a fraction of the force limit at t (see zmp_guard). */
+static double brake_level(const zmp_guard *g, double t)
+{
+    const double tau = g->cfg.brake_tau;
+    switch (g->state) {
+    case ZMP_GUARD_BRAKING:
+        return t <= g->t0 ? g->brake_level0
+                          : 1.0 + (g->brake_level0 - 1.0) * exp(-(t - g->t0) / tau);
+    case ZMP_GUARD_BRAKE_RELEASE:
+        if (t <= g->brake_t_rel)
+            return g->brake_level_rel;
+        return t >= g->brake_t_rel + ZMP_BRAKE_RELEASE_TAUS * tau
+                   ? 0.0
+                   : g->brake_level_rel * exp(-(t - g->brake_t_rel) / tau);
+    default: return 0.0;
+    }
+}
+
+int zmp_guard_brake(const zmp_guard *g, const zmp_vehicle *v, double t, zmp_brake_request *out)
+{
+    if (!g || !v || !out || !isfinite(t))
+        return ZMP_E_INVAL;
+    const zmp_brake_request none = { 0.0, 0, 0.0, 0.0 };
+    *out = none;
+    const double level = g->cfg.strategy == ZMP_STRATEGY_BRAKE ? brake_level(g, t) : 0.0;
+    if (!(level > 0.0))
+        return ZMP_OK;
+    const double cap = g->cfg.brake_force_max > 0.0
+                           ? g->cfg.brake_force_max
+                           : ZMP_BRAKE_MU * v->m * v->g * v->b / (2.0 * (v->a + v->b));
+    out->force = level * cap;
+    out->side = g->side;
+    out->mz = -(double)g->side * out->force * 0.5 * v->t_r;
+    out->ax = out->force / v->m;
+    return ZMP_OK;
+}
+
+/* Brake: apply on a threat, hold while it lasts (|previewed| >= warn), then
+ * release; one continuous request lasts at most brake_duration.  The wheel
+ * is the outer front one of the turn the preview announces (zmp_analysis.h). */
+static void step_brake(zmp_guard *g, double t, double yp, int *triggered)
+{
+    const zmp_guard_config *c = &g->cfg;
+    const int over = fabs(yp) >= c->threshold, wheel = yp >= 0.0 ? -1 : 1;
+    if (fabs(yp) < c->warn)
+        g->brake_blocked = 0;
+    switch (g->state) {
+    case ZMP_GUARD_BRAKE_RELEASE:
+        if (over && !g->brake_blocked) {
+            /* re-applied on the same wheel from where it is; on the other
+             * wheel from zero (one wheel is braked at a time) */
+            const double level = wheel == g->side ? brake_level(g, t) : 0.0;
+            g->state = ZMP_GUARD_BRAKING;
+            g->t0 = t;
+            g->brake_level0 = level;
+            g->side = wheel;
+            g->corrections++;
+            *triggered = 1;
+        } else if (t >= g->brake_t_rel + ZMP_BRAKE_RELEASE_TAUS * c->brake_tau) {
+            g->state = ZMP_GUARD_DRIVER;
+            g->side = 0;
+        }
+        break;
+    case ZMP_GUARD_BRAKING: {
+        const int spent = t >= g->brake_start + c->brake_duration;
+        if (spent || fabs(yp) < c->warn) {
+            g->brake_level_rel = brake_level(g, t);
+            g->brake_t_rel = t;
+            g->state = ZMP_GUARD_BRAKE_RELEASE;
+            g->brake_blocked = spent;
+        }
+        break;
+    }
+    default:
+        if (over && !g->brake_blocked) {
+            start(g, ZMP_GUARD_BRAKING, t, 0.0, 0.0, wheel);
+            g->brake_start = t;
+            g->brake_level0 = 0.0;
+            *triggered = 1;
+        }
+        break;
+    }
+}
+
+static int step_out(const zmp_guard *g, double yp, int triggered, zmp_guard_out *out)
+{
+    out->triggered = triggered;
+    out->warning = fabs(yp) >= g->cfg.warn;
+    out->state = g->state;
+    out->active = g->state != ZMP_GUARD_DRIVER;
+    out->infeasible = 0;
+    return ZMP_OK;
+}
+
 int zmp_guard_step(zmp_guard *g, double t, double yp, double steer_now, zmp_guard_out *out)
 {
     if (!g || !out || !isfinite(t) || !isfinite(yp) || !isfinite(steer_now) ||
@@ -98,6 +229,10 @@ int zmp_guard_step(zmp_guard *g, double t, double yp, double steer_now, zmp_guar
     const int side = yp >= 0.0 ? 1 : -1;
     int triggered = 0;
 
+    if (c->strategy == ZMP_STRATEGY_BRAKE) {
+        step_brake(g, t, yp, &triggered);
+        return step_out(g, yp, triggered, out);
+    }
     switch (g->state) {
     case ZMP_GUARD_DRIVER:
         if (over && c->strategy == ZMP_STRATEGY_RETURN) {
@@ -129,14 +264,11 @@ int zmp_guard_step(zmp_guard *g, double t, double yp, double steer_now, zmp_guar
             g->state = c->latch ? ZMP_GUARD_HOLD : ZMP_GUARD_DRIVER;
         break;
     case ZMP_GUARD_HOLD:
-    case ZMP_GUARD_MPC: break;
+    case ZMP_GUARD_MPC:
+    case ZMP_GUARD_BRAKING:
+    case ZMP_GUARD_BRAKE_RELEASE: break;
     }
-    out->triggered = triggered;
-    out->warning = fabs(yp) >= c->warn;
-    out->state = g->state;
-    out->active = g->state != ZMP_GUARD_DRIVER;
-    out->infeasible = 0;
-    return ZMP_OK;
+    return step_out(g, yp, triggered, out);
 }
 
 /* MPC: a decision every period of the MPC, held in between; a take-over

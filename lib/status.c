@@ -53,7 +53,7 @@ size_t zmp_struct_size(const char *name)
         S(zmp_sim_config),    S(zmp_sim_summary),     S(zmp_search_config),
         S(zmp_search_result), S(zmp_mpc_config),      S(zmp_mpc_result),
         S(zmp_mpc),           S(zmp_speed_node),      S(zmp_stepper),
-        S(zmp_input),         S(zmp_series_config),
+        S(zmp_input),         S(zmp_series_config),   S(zmp_brake_request),
     };
 #undef S
     if (!name)

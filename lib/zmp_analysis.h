@@ -49,15 +49,32 @@ typedef enum zmp_strategy {
     ZMP_STRATEGY_RETURN = 1,       /* correction #1, Eq. (27) */
     ZMP_STRATEGY_COUNTER = 2,      /* correction #2, Eq. (28a/b) */
     ZMP_STRATEGY_COUNTER_ONLY = 3, /* Eq. (28a) without (28b): the paper's Fig. 12(b) */
-    ZMP_STRATEGY_MPC = 4 /* the least intrusive steering: QP over a horizon (docs/mpc.md) */
+    ZMP_STRATEGY_MPC = 4, /* the least intrusive steering: QP over a horizon (docs/mpc.md) */
+    /* Differential braking of the outer front wheel, as production roll
+     * stability control does it (docs/braking.md): triggered like #1 by the
+     * previewed yZMP, the force built up at the actuator's time constant to
+     * its limit, held while |previewed| >= warn, released after. */
+    ZMP_STRATEGY_BRAKE = 5,
+    /* The MPC with the brake force as a second decision variable.  Not built
+     * yet: zmp_guard_init refuses it with ZMP_E_INVAL. */
+    ZMP_STRATEGY_BRAKE_STEER = 6
 } zmp_strategy;
 
+/* The one table of strategy names ("none", "return", "counter",
+ * "counter-only", "mpc", "brake", "brake+steer") for every command line and
+ * configuration file.  zmp_strategy_name gives "?" for an unknown value;
+ * zmp_strategy_parse gives ZMP_E_INVAL (and leaves *out) for an unknown name. */
+const char *zmp_strategy_name(zmp_strategy s);
+int zmp_strategy_parse(const char *name, zmp_strategy *out);
+
 typedef enum zmp_guard_state {
-    ZMP_GUARD_DRIVER = 0,     /* driver steers; watching previewed yZMP */
-    ZMP_GUARD_RETURNING = 1,  /* half-cosine to rest (Eq. 27 or 28b) */
-    ZMP_GUARD_COUNTERING = 2, /* half-cosine to -A, then hold (Eq. 28a) */
-    ZMP_GUARD_HOLD = 3,       /* latched at rest after a correction */
-    ZMP_GUARD_MPC = 4         /* the MPC's steering replaces the driver's */
+    ZMP_GUARD_DRIVER = 0,       /* driver steers; watching previewed yZMP */
+    ZMP_GUARD_RETURNING = 1,    /* half-cosine to rest (Eq. 27 or 28b) */
+    ZMP_GUARD_COUNTERING = 2,   /* half-cosine to -A, then hold (Eq. 28a) */
+    ZMP_GUARD_HOLD = 3,         /* latched at rest after a correction */
+    ZMP_GUARD_MPC = 4,          /* the MPC's steering replaces the driver's */
+    ZMP_GUARD_BRAKING = 5,      /* brake: the request builds up or is held; the driver steers */
+    ZMP_GUARD_BRAKE_RELEASE = 6 /* brake: the request decays at the actuator's rate */
 } zmp_guard_state;
 
 /* ---- the MPC strategy: the least intrusive correction -------------------- */
@@ -158,8 +175,25 @@ typedef struct zmp_guard_config {
     double counter_amplitude; /* |A| of Eq. 28a: target is -sign(steer*)*|A| */
     double rest;              /* steering the corrections return to (0 or trim) */
     int latch;                /* 1: hold rest after the last correction (paper's
-                                 open-loop analysis); 0: hand back to the driver */
+                                 open-loop analysis); 0: hand back to the driver.
+                                 The brake strategy ignores it */
+    /* The brake actuator (STRATEGY_BRAKE): */
+    double brake_force_max; /* N on the braked wheel; 0 (the default): the
+                               vehicle's cap, ZMP_BRAKE_MU x its static front
+                               wheel load m g b / (2 (a + b)) */
+    double brake_tau;       /* s, first-order pressure build-up and release
+                               (an ESC pump: 0.12) */
+    double brake_duration;  /* s, longest continuous brake request (3); after
+                               it the request is released and not re-applied
+                               until |previewed| < warn */
 } zmp_guard_config;
+
+#ifndef ZMP_BRAKE_MU
+#define ZMP_BRAKE_MU 0.9 /* road friction behind the default brake force cap */
+#endif
+/* A released request ends (exactly zero) after this many time constants:
+ * e^-5, under 1 % of the force it released from. */
+#define ZMP_BRAKE_RELEASE_TAUS 5.0
 
 typedef struct zmp_guard {
     zmp_guard_config cfg;
@@ -173,6 +207,14 @@ typedef struct zmp_guard {
     double mpc_delta; /* the MPC's last steering, held between solves */
     double t_solve;   /* time of the last MPC decision, -1 before */
     zmp_mpc_result mpc_last;
+    /* STRATEGY_BRAKE: the request as a fraction of the force limit,
+     * level(t) = 1 + (level0 - 1) e^{-(t - t0)/tau} while BRAKING and
+     * level_rel e^{-(t - t_rel)/tau} while released; side is the braked wheel */
+    double brake_start;                  /* start of the continuous request (duration) */
+    double brake_level0;                 /* level at t0 (a re-application starts there) */
+    double brake_t_rel, brake_level_rel; /* release instant and level */
+    int brake_blocked;                   /* duration spent: no re-application until
+                                            |previewed| < warn */
 } zmp_guard;
 
 typedef struct zmp_guard_out {
@@ -195,6 +237,7 @@ typedef struct zmp_guard_input {
 } zmp_guard_input;
 
 void zmp_guard_config_default(zmp_guard_config *c);
+/* ZMP_E_INVAL for a bad config, and for STRATEGY_BRAKE_STEER (not built). */
 int zmp_guard_init(zmp_guard *g, const zmp_guard_config *c);
 /* The steering the guard puts on the road wheels at time t, given what the
  * driver asks for: the driver's value in DRIVER, the correction otherwise.
@@ -205,6 +248,28 @@ double zmp_guard_command(const zmp_guard *g, double t, double driver_steer);
  * A correction decided here shapes zmp_guard_command() from t on. */
 int zmp_guard_step(zmp_guard *g, double t, double yzmp_preview_norm, double steer_now,
                    zmp_guard_out *out);
+/* What the guard asks of the brakes at time t (all zero when it does not
+ * brake). */
+typedef struct zmp_brake_request {
+    double force; /* N, >= 0: longitudinal brake force on the braked wheel */
+    int side;     /* +1 the left front wheel is braked, -1 the right, 0 none */
+    double mz;    /* N m about the vertical axis, sign of a positive yaw rate r:
+                     -side * force * T_r / 2 (a wheel at y = -side T_r/2 pulled
+                     back by force, SAE axes: y right, z down) */
+    double ax;    /* m/s^2, >= 0: the deceleration this force gives the
+                     vehicle, force / m */
+} zmp_brake_request;
+
+/* Like zmp_guard_command for the steering: the brake request in effect at t
+ * (after the actuator's first-order build-up), given the vehicle (track,
+ * mass, and the force cap when cfg.brake_force_max is 0).  Pure.
+ * The braked wheel is the outer front wheel of the turn that the previewed
+ * yZMP announces: a positive previewed yZMP (the ZMP towards +y, the right:
+ * a left turn, r < 0) brakes the right front wheel (side -1, mz > 0), a
+ * negative one the left (side +1, mz < 0); mz then opposes the yaw rate.
+ * ZMP_E_INVAL for NULL arguments or a non-finite t. */
+int zmp_guard_brake(const zmp_guard *g, const zmp_vehicle *v, double t, zmp_brake_request *out);
+
 /* Drop any correction and return to DRIVER (e.g. on degraded inputs). */
 void zmp_guard_reset(zmp_guard *g);
 /* STRATEGY_MPC: the MPC (initialised, its model set) the guard asks; the

@@ -189,6 +189,222 @@ START_TEST(none_strategy_and_reset)
 }
 END_TEST
 
+/* ---- the brake strategy ---------------------------------------------------- */
+static zmp_guard make_brake(double force_max)
+{
+    zmp_guard_config c;
+    zmp_guard_config_default(&c);
+    c.strategy = ZMP_STRATEGY_BRAKE;
+    c.brake_force_max = force_max;
+    zmp_guard g;
+    ck_assert_int_eq(zmp_guard_init(&g, &c), ZMP_OK);
+    return g;
+}
+
+static zmp_brake_request brake_at(const zmp_guard *g, const zmp_vehicle *v, double t)
+{
+    zmp_brake_request r;
+    ck_assert_int_eq(zmp_guard_brake(g, v, t, &r), ZMP_OK);
+    ck_assert(r.force >= 0.0 && r.ax >= 0.0);
+    return r;
+}
+
+START_TEST(brake_builds_up_holds_and_releases)
+{
+    const zmp_vehicle v = gmc();
+    zmp_guard g = make_brake(6000.0);
+    const double tau = g.cfg.brake_tau, F = 6000.0;
+    ck_assert_double_eq(tau, 0.12);
+    zmp_guard_out o;
+    ck_assert_int_eq(zmp_guard_step(&g, 0.0, 0.9, -0.1, &o), ZMP_OK);
+    ck_assert_int_eq(o.state, ZMP_GUARD_DRIVER);
+    ck_assert(!o.active && o.warning && !o.triggered);
+    zmp_brake_request r = brake_at(&g, &v, 0.0);
+    ck_assert(r.force == 0.0 && r.side == 0 && r.mz == 0.0 && r.ax == 0.0);
+
+    zmp_guard_step(&g, 0.2, 1.1, -0.1, &o); /* trigger */
+    ck_assert(o.triggered && o.active);
+    ck_assert_int_eq(o.state, ZMP_GUARD_BRAKING);
+    ck_assert_double_eq_tol(g.t_trigger, 0.2, 1e-15);
+    ck_assert_double_eq(zmp_guard_command(&g, 0.3, -0.1), -0.1); /* the driver steers */
+    /* first-order build-up at the actuator's time constant, to the limit */
+    ck_assert_double_eq(brake_at(&g, &v, 0.2).force, 0.0);
+    for (double dt = 0.01; dt < 1.0; dt += 0.07) {
+        r = brake_at(&g, &v, 0.2 + dt);
+        ck_assert_double_eq_tol(r.force, F * (1.0 - exp(-dt / tau)), 1e-9);
+        ck_assert(r.force < F);
+    }
+    r = brake_at(&g, &v, 0.2 + tau);
+    ck_assert_double_eq_tol(r.force, F * (1.0 - exp(-1.0)), 1e-9);
+    /* positive previewed yZMP: a left turn, the right front wheel */
+    ck_assert_int_eq(r.side, -1);
+    ck_assert_double_eq_tol(r.mz, r.force * v.t_r / 2.0, 1e-9);
+    ck_assert_double_eq_tol(r.ax, r.force / v.m, 1e-12);
+    ck_assert_double_eq_tol(brake_at(&g, &v, 2.0).force, F, 1e-6 * F);
+
+    /* held while |previewed| >= warn, even below the threshold */
+    zmp_guard_step(&g, 1.0, 0.85, -0.1, &o);
+    ck_assert(o.active && !o.triggered);
+    ck_assert_int_eq(o.state, ZMP_GUARD_BRAKING);
+    /* released below warn, at the actuator's rate, from where it was */
+    const double f_rel = brake_at(&g, &v, 1.5).force;
+    zmp_guard_step(&g, 1.5, 0.5, -0.1, &o);
+    ck_assert_int_eq(o.state, ZMP_GUARD_BRAKE_RELEASE);
+    ck_assert(o.active);
+    ck_assert_double_eq_tol(brake_at(&g, &v, 1.5).force, f_rel, 1e-9);
+    ck_assert_double_eq_tol(brake_at(&g, &v, 1.5 + tau).force, f_rel * exp(-1.0), 1e-9);
+    ck_assert_int_eq(brake_at(&g, &v, 1.5 + tau).side, -1);
+    /* ended, exactly zero, after ZMP_BRAKE_RELEASE_TAUS time constants */
+    const double t_end = 1.5 + ZMP_BRAKE_RELEASE_TAUS * tau;
+    zmp_guard_step(&g, t_end - 0.01, 0.5, -0.1, &o);
+    ck_assert_int_eq(o.state, ZMP_GUARD_BRAKE_RELEASE);
+    zmp_guard_step(&g, t_end, 0.5, -0.1, &o);
+    ck_assert_int_eq(o.state, ZMP_GUARD_DRIVER);
+    ck_assert(!o.active);
+    r = brake_at(&g, &v, t_end);
+    ck_assert(r.force == 0.0 && r.side == 0 && r.mz == 0.0);
+    ck_assert_int_eq(g.corrections, 1);
+}
+END_TEST
+
+START_TEST(brake_side_from_the_previewed_sign)
+{
+    const zmp_vehicle v = gmc();
+    zmp_guard g = make_brake(5000.0);
+    zmp_guard_out o;
+    zmp_guard_step(&g, 0.0, -1.3, 0.1, &o); /* right turn (r > 0): left front */
+    ck_assert(o.triggered);
+    const zmp_brake_request r = brake_at(&g, &v, 0.5);
+    ck_assert_int_eq(r.side, 1);
+    ck_assert(r.mz < 0.0);
+    ck_assert_double_eq_tol(r.mz, -r.force * v.t_r / 2.0, 1e-9);
+
+    /* The sign against the model: in a steady right turn (delta > 0, r > 0)
+     * yZMP is negative, and the moment the guard asks for lowers |yZMP|. */
+    zmp_model m, mm;
+    ck_assert_int_eq(zmp_model_build(&v, ZMP_MODEL_ROLL, 26.8, &m), ZMP_OK);
+    ck_assert_int_eq(zmp_model_yaw_moment(&v, &m, &mm), ZMP_OK);
+    const double u[ZMP_NU] = { 2.0 * DEG, 0.0 }, um[ZMP_NU] = { 0.0, r.mz };
+    double x[ZMP_NX_MAX], xm[ZMP_NX_MAX], y, ym;
+    ck_assert_int_eq(zmp_model_steady(&m, u, x), ZMP_OK);
+    ck_assert_int_eq(zmp_model_steady(&mm, um, xm), ZMP_OK);
+    zmp_yzmp_now(&m, x, u, &y);
+    zmp_yzmp_now(&mm, xm, um, &ym);
+    ck_assert(x[ZMP_X_R] > 0.0 && y < 0.0);
+    ck_assert(ym > 0.0 && xm[ZMP_X_R] < 0.0); /* opposes both */
+}
+END_TEST
+
+START_TEST(brake_duration_bound)
+{
+    const zmp_vehicle v = gmc();
+    zmp_guard g = make_brake(0.0);
+    const double D = g.cfg.brake_duration, tau = g.cfg.brake_tau;
+    zmp_guard_out o;
+    double t = 0.0;
+    for (; t < D - 1e-9; t += 0.01) {
+        zmp_guard_step(&g, t, 1.5, 0.0, &o);
+        ck_assert_int_eq(o.state, ZMP_GUARD_BRAKING);
+    }
+    zmp_guard_step(&g, D, 1.5, 0.0, &o); /* still threatened: released anyway */
+    ck_assert_int_eq(o.state, ZMP_GUARD_BRAKE_RELEASE);
+    for (t = D + 0.01; t < D + 3.0; t += 0.01) { /* and not re-applied */
+        zmp_guard_step(&g, t, 1.5, 0.0, &o);
+        ck_assert(!o.triggered && o.state != ZMP_GUARD_BRAKING);
+    }
+    ck_assert_int_eq(o.state, ZMP_GUARD_DRIVER);
+    ck_assert_double_eq(brake_at(&g, &v, t).force, 0.0);
+    ck_assert(D + ZMP_BRAKE_RELEASE_TAUS * tau < D + 3.0);
+    zmp_guard_step(&g, t, 0.5, 0.0, &o); /* below warn: re-armed */
+    zmp_guard_step(&g, t + 0.01, 1.5, 0.0, &o);
+    ck_assert(o.triggered);
+    ck_assert_int_eq(g.corrections, 2);
+}
+END_TEST
+
+START_TEST(brake_reapplied_continuously_and_default_cap)
+{
+    const zmp_vehicle v = gmc();
+    zmp_guard g = make_brake(0.0);
+    const double cap = ZMP_BRAKE_MU * v.m * v.g * v.b / (2.0 * (v.a + v.b));
+    zmp_guard_out o;
+    zmp_guard_step(&g, 0.0, 1.2, 0.0, &o);
+    ck_assert_double_eq_tol(brake_at(&g, &v, 3.0).force, cap, 1e-6 * cap);
+    zmp_guard_step(&g, 0.3, 0.2, 0.0, &o); /* release from ~92 % */
+    const double before = brake_at(&g, &v, 0.35).force;
+    zmp_guard_step(&g, 0.35, 1.2, 0.0, &o); /* the same wheel again: from there */
+    ck_assert(o.triggered);
+    ck_assert_int_eq(o.state, ZMP_GUARD_BRAKING);
+    ck_assert_double_eq_tol(brake_at(&g, &v, 0.35).force, before, 1e-9);
+    ck_assert(brake_at(&g, &v, 0.4).force > before);
+    /* the other wheel starts from zero */
+    zmp_guard_step(&g, 0.5, 0.2, 0.0, &o);
+    zmp_guard_step(&g, 0.55, -1.2, 0.0, &o);
+    ck_assert(o.triggered);
+    ck_assert_double_eq(brake_at(&g, &v, 0.55).force, 0.0);
+    ck_assert_int_eq(brake_at(&g, &v, 0.6).side, 1);
+    /* a reset drops the request */
+    zmp_guard_reset(&g);
+    ck_assert_double_eq(brake_at(&g, &v, 0.6).force, 0.0);
+}
+END_TEST
+
+START_TEST(brake_none_for_steering_strategies_and_bad_configs)
+{
+    const zmp_vehicle v = gmc();
+    zmp_guard g = make(ZMP_STRATEGY_RETURN, 1);
+    zmp_guard_out o;
+    zmp_guard_step(&g, 0.0, 1.5, 0.1, &o);
+    ck_assert(o.active);
+    const zmp_brake_request r = brake_at(&g, &v, 0.5);
+    ck_assert(r.force == 0.0 && r.side == 0 && r.mz == 0.0 && r.ax == 0.0);
+    ck_assert_int_eq(zmp_guard_brake(NULL, &v, 0.0, &(zmp_brake_request){ 0 }), ZMP_E_INVAL);
+    ck_assert_int_eq(zmp_guard_brake(&g, &v, NAN, &(zmp_brake_request){ 0 }), ZMP_E_INVAL);
+
+    zmp_guard_config c;
+    zmp_guard_config_default(&c);
+    ck_assert(c.brake_force_max == 0.0 && c.brake_tau > 0.0 && c.brake_duration > 0.0);
+    c.strategy = ZMP_STRATEGY_BRAKE_STEER; /* the two-input MPC is not built */
+    ck_assert_int_eq(zmp_guard_init(&g, &c), ZMP_E_INVAL);
+    c.strategy = ZMP_STRATEGY_BRAKE;
+    const double bad[] = { 0.0, -1.0, NAN, INFINITY };
+    for (int i = 0; i < 4; i++) {
+        zmp_guard_config b = c;
+        b.brake_tau = bad[i];
+        ck_assert_int_eq(zmp_guard_init(&g, &b), ZMP_E_INVAL);
+        b = c;
+        b.brake_duration = bad[i];
+        ck_assert_int_eq(zmp_guard_init(&g, &b), ZMP_E_INVAL);
+        b = c;
+        b.brake_force_max = i ? bad[i] : -0.5;
+        ck_assert_int_eq(zmp_guard_init(&g, &b), ZMP_E_INVAL);
+    }
+    ck_assert_int_eq(zmp_guard_init(&g, &c), ZMP_OK);
+}
+END_TEST
+
+START_TEST(strategy_names_one_table)
+{
+    static const char *const names[] = { "none", "return", "counter",    "counter-only",
+                                         "mpc",  "brake",  "brake+steer" };
+    for (int i = 0; i < 7; i++) {
+        zmp_strategy s = ZMP_STRATEGY_NONE;
+        ck_assert_int_eq(zmp_strategy_parse(names[i], &s), ZMP_OK);
+        ck_assert_int_eq(s, i);
+        ck_assert_str_eq(zmp_strategy_name(s), names[i]);
+    }
+    ck_assert_int_eq(ZMP_STRATEGY_BRAKE, 5);
+    ck_assert_int_eq(ZMP_STRATEGY_BRAKE_STEER, 6);
+    zmp_strategy s = ZMP_STRATEGY_MPC;
+    ck_assert_int_eq(zmp_strategy_parse("brakes", &s), ZMP_E_INVAL);
+    ck_assert_int_eq(zmp_strategy_parse("", &s), ZMP_E_INVAL);
+    ck_assert_int_eq(zmp_strategy_parse(NULL, &s), ZMP_E_INVAL);
+    ck_assert_int_eq(s, ZMP_STRATEGY_MPC);
+    ck_assert_str_eq(zmp_strategy_name((zmp_strategy)7), "?");
+    ck_assert_str_eq(zmp_strategy_name((zmp_strategy)-1), "?");
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("guard");
@@ -204,6 +420,12 @@ int main(void)
     tcase_add_test(g, counter_only_skips_eq28b);
     tcase_add_test(g, counter_times_out_on_a_bus);
     tcase_add_test(g, none_strategy_and_reset);
+    tcase_add_test(g, brake_builds_up_holds_and_releases);
+    tcase_add_test(g, brake_side_from_the_previewed_sign);
+    tcase_add_test(g, brake_duration_bound);
+    tcase_add_test(g, brake_reapplied_continuously_and_default_cap);
+    tcase_add_test(g, brake_none_for_steering_strategies_and_bad_configs);
+    tcase_add_test(g, strategy_names_one_table);
     suite_add_tcase(s, g);
     return run_suite(s);
 }

@@ -35,7 +35,9 @@ MODEL_ROLL, MODEL_ROLL_LAG, MODEL_RIGID = 0, 1, 2
 BP_EXACT, BP_SERIES, BP_EULER_SUM = 0, 1, 2
 PROFILE_NONE, PROFILE_EVASIVE, PROFILE_FISHHOOK, PROFILE_SINE_DWELL = 0, 1, 2, 3
 STRATEGY_NONE, STRATEGY_RETURN, STRATEGY_COUNTER, STRATEGY_MPC = 0, 1, 2, 4
+STRATEGY_BRAKE, STRATEGY_BRAKE_STEER = 5, 6
 GUARD_DRIVER, GUARD_RETURNING, GUARD_COUNTERING, GUARD_HOLD = 0, 1, 2, 3
+GUARD_MPC, GUARD_BRAKING, GUARD_BRAKE_RELEASE = 4, 5, 6
 INITIAL_ZERO, INITIAL_TRIM = 0, 1
 
 _D = ctypes.c_double
@@ -83,7 +85,8 @@ class Profile(ctypes.Structure):
 class GuardConfig(ctypes.Structure):
     _fields_ = [("strategy", _I), ("threshold", _D), ("warn", _D),
                 ("duration", _D), ("counter_amplitude", _D), ("rest", _D),
-                ("latch", _I)]
+                ("latch", _I), ("brake_force_max", _D), ("brake_tau", _D),
+                ("brake_duration", _D)]
 
 
 class MpcConfig(ctypes.Structure):
@@ -100,7 +103,13 @@ class Guard(ctypes.Structure):
     _fields_ = [("cfg", GuardConfig), ("state", _I), ("t0", _D), ("from_", _D),
                 ("to", _D), ("side", _I), ("corrections", _I),
                 ("t_trigger", _D), ("mpc", ctypes.c_void_p), ("mpc_delta", _D),
-                ("t_solve", _D), ("mpc_last", MpcResult)]
+                ("t_solve", _D), ("mpc_last", MpcResult), ("brake_start", _D),
+                ("brake_level0", _D), ("brake_t_rel", _D), ("brake_level_rel", _D),
+                ("brake_blocked", _I)]
+
+
+class BrakeRequest(ctypes.Structure):
+    _fields_ = [("force", _D), ("side", _I), ("mz", _D), ("ax", _D)]
 
 
 class GuardOut(ctypes.Structure):
@@ -228,6 +237,7 @@ def lib() -> ctypes.CDLL:
         "zmp_guard_command": (_D, [P(Guard), _D, _D]),
         "zmp_guard_step": (_I, [P(Guard), _D, _D, _D, P(GuardOut)]),
         "zmp_guard_reset": (None, [P(Guard)]),
+        "zmp_guard_brake": (_I, [P(Guard), P(Vehicle), _D, P(BrakeRequest)]),
         "zmp_guard_step_input": (_I, [P(Guard), _D, P(GuardInput), P(GuardOut)]),
         "zmp_guard_attach_mpc": (_I, [P(Guard), ctypes.c_void_p]),
         "zmp_mpc_config_default": (None, [P(MpcConfig)]),
@@ -405,6 +415,14 @@ class GuardLogic:
 
     def command(self, t: float, driver: float) -> float:
         return lib().zmp_guard_command(ctypes.byref(self.g), t, driver)
+
+    def brake(self, v: Vehicle, t: float) -> BrakeRequest:
+        """zmp_guard_brake: the brake request in effect at t (zero unless
+        the strategy is brake)."""
+        r = BrakeRequest()
+        _check(lib().zmp_guard_brake(ctypes.byref(self.g), ctypes.byref(v), t, ctypes.byref(r)),
+               "zmp_guard_brake")
+        return r
 
     def step(self, t: float, yzmp_preview: float, steer_now: float) -> GuardOut:
         out = GuardOut()

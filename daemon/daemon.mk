@@ -107,11 +107,13 @@ ZMPD_TEST_OBJ := $(O)/obj/tests/daemon/test_frames.o $(O)/obj/tests/daemon/test_
     $(O)/obj/tests/daemon/zmpd_simlog.o \
     $(O)/obj/tests/daemon/bench_pipeline.o $(O)/obj/tests/daemon/test_binding.o \
     $(O)/obj/tests/daemon/test_attacks.o \
-    $(O)/obj/tests/daemon/test_secoc.o $(O)/obj/tests/daemon/bench_secoc.o
+    $(O)/obj/tests/daemon/test_secoc.o $(O)/obj/tests/daemon/bench_secoc.o \
+    $(O)/obj/tests/daemon/zmpd_fixture.o
 $(ZMPD_TEST_OBJ): ALL_CFLAGS += $(ZMPD_TEST_CFLAGS)
 $(ZMPD_TEST_OBJ): | $(ZMPD_GEN)/zmp_dbc.h $(ZMPD_GEN)/zmp_dbc_limits.h $(ZMPD_GEN)/vehicle/zmp_dbc_vehicle.h
 
 ZMPD_SIM_OBJ := $(O)/obj/tests/daemon/sim_frames.o $(ZMPD_VEH_OBJ)
+ZMPD_FIX_OBJ := $(O)/obj/tests/daemon/zmpd_fixture.o
 
 $(ZMPD_TEST_DIR)/test_frames: $(O)/obj/tests/daemon/test_frames.o $(ZMPD_OBJ) $(O)/obj/tests/daemon/sim_frames.o \
         $(ZMPD_GEN_OBJ) $(ZMPD_VEH_OBJ) $(LIBZMP_A)
@@ -129,12 +131,12 @@ $(ZMPD_TEST_DIR)/test_zmpd: $(O)/obj/tests/daemon/test_zmpd.o $(ZMPD_OBJ) \
 	$(CC) $(ALL_LDFLAGS) $(ZMPD_WRAP) -o $@ $^ $(CMOCKA_LIBS) $(LIB_LIBS) $(ZMPD_LIBS) $(DL_LIBS)
 
 $(ZMPD_TEST_DIR)/test_pipeline: $(O)/obj/tests/daemon/test_pipeline.o $(ZMPD_OBJ) \
-        $(ZMPD_GEN_OBJ) $(ZMPD_SIM_OBJ) $(LIBZMP_A)
+        $(ZMPD_GEN_OBJ) $(ZMPD_SIM_OBJ) $(ZMPD_FIX_OBJ) $(LIBZMP_A)
 	@mkdir -p $(@D)
 	$(CC) $(ALL_LDFLAGS) -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc -o $@ $^ $(CMOCKA_LIBS) $(LIB_LIBS) $(ZMPD_LIBS) $(DL_LIBS)
 
 $(ZMPD_TEST_DIR)/test_attacks: $(O)/obj/tests/daemon/test_attacks.o $(ZMPD_OBJ) \
-        $(ZMPD_GEN_OBJ) $(ZMPD_SIM_OBJ) $(LIBZMP_A)
+        $(ZMPD_GEN_OBJ) $(ZMPD_SIM_OBJ) $(ZMPD_FIX_OBJ) $(LIBZMP_A)
 	@mkdir -p $(@D)
 	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(LIB_LIBS) $(ZMPD_LIBS) $(DL_LIBS)
 
@@ -247,7 +249,7 @@ bind-vectors:
 # ---- fuzzing -----------------------------------------------------------------
 # FUZZ_CC, FUZZ_SAN and FUZZ_SECONDS: the top Makefile.
 FUZZ_DIR := build/fuzz
-FUZZ_FLAGS := -std=c11 -g -O1 $(FUZZ_SAN) -Ilib -Idaemon -I$(FUZZ_DIR)/gen
+FUZZ_FLAGS := -std=c11 -g -O1 $(FUZZ_SAN) -Ilib -Idaemon -Itests/daemon -I$(FUZZ_DIR)/gen
 FUZZ_TARGETS := fuzz_logline fuzz_frame fuzz_monitor fuzz_binding fuzz_config fuzz_secoc
 
 # The headers come with the source: frames.c includes both.
@@ -270,7 +272,7 @@ $(FUZZ_DIR)/fuzz_secoc: tests/fuzz/fuzz_secoc.c daemon/secoc.c daemon/crypto.c $
 
 FUZZ_ZMPD_SRC := daemon/frames.c daemon/trust.c daemon/plausibility.c daemon/crc.c daemon/log.c \
     daemon/config.c daemon/monitor.c daemon/tables.c daemon/crypto.c daemon/secoc.c daemon/secoc_files.c daemon/auth.c
-$(FUZZ_DIR)/fuzz_monitor: tests/fuzz/fuzz_monitor.c $(FUZZ_ZMPD_SRC) $(FUZZ_DIR)/gen/zmp_dbc.c $(FUZZ_BIND) $(LIB_SRC) $(OSQP_SRC)
+$(FUZZ_DIR)/fuzz_monitor: tests/fuzz/fuzz_monitor.c tests/daemon/zmpd_fixture.c $(FUZZ_ZMPD_SRC) $(FUZZ_DIR)/gen/zmp_dbc.c $(FUZZ_BIND) $(LIB_SRC) $(OSQP_SRC)
 	$(FUZZ_CC) $(FUZZ_FLAGS) $(OSQP_INC) -I$(OSQP_GEN)/inc/private -DZMP_SRCDIR=\"$(CURDIR)\" \
 	    -o $@ $^ $(INIH_LIBS) $(DL_LIBS) -lm
 
@@ -304,12 +306,12 @@ $(ZMPD_BENCH_LOG): $(ZMPD_SIMLOG)
 	$(ZMPD_SIMLOG) --vehicle vehicles/gmc2500-1989.ini --repeat $(BENCH_REPEAT) > $@
 
 $(ZMPD_TEST_DIR)/bench_pipeline: $(O)/obj/tests/daemon/bench_pipeline.o $(ZMPD_OBJ) \
-        $(ZMPD_GEN_OBJ) $(ZMPD_SIM_OBJ) $(LIBZMP_A)
+        $(ZMPD_GEN_OBJ) $(ZMPD_SIM_OBJ) $(ZMPD_FIX_OBJ) $(LIBZMP_A)
 	@mkdir -p $(@D)
 	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(LIB_LIBS) $(ZMPD_LIBS) $(DL_LIBS)
 
 $(ZMPD_TEST_DIR)/bench_secoc: $(O)/obj/tests/daemon/bench_secoc.o $(ZMPD_OBJ) \
-        $(ZMPD_GEN_OBJ) $(ZMPD_SIM_OBJ) $(LIBZMP_A)
+        $(ZMPD_GEN_OBJ) $(ZMPD_SIM_OBJ) $(ZMPD_FIX_OBJ) $(LIBZMP_A)
 	@mkdir -p $(@D)
 	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(LIB_LIBS) $(ZMPD_LIBS) $(DL_LIBS)
 

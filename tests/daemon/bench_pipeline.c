@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <time.h>
 #include "monitor.h"
+#include "zmpd_fixture.h"
 #include "sim_frames.h"
 
 #define MAXIN (1 << 20)
@@ -25,13 +26,9 @@ int main(int argc, char **argv)
     zmpd_log_set_level(ZMPD_LOG_ERR);
     static zmpd_config cfg;
     zmpd_config_default(&cfg);
-    snprintf(cfg.vehicle, sizeof cfg.vehicle, "%s", vehicle);
     static zmpd_tables tables;
-    char err[600];
-    if (zmpd_tables_build(&tables, &cfg, err, sizeof err) != 0) {
-        fprintf(stderr, "bench_pipeline: %s\n", err);
+    if (zfix_tables(&cfg, vehicle, &tables, "bench_pipeline") != 0)
         return 1;
-    }
     zsim_config sc;
     zsim_config_default(&sc);
     sc.repeat = 300;

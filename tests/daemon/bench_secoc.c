@@ -11,6 +11,7 @@
 #include <time.h>
 #include "auth.h"
 #include "monitor.h"
+#include "zmpd_fixture.h"
 #include "secoc.h"
 #include "sim_frames.h"
 
@@ -49,7 +50,7 @@ static double pipeline_ns(const zmpd_config *cfg, const zmpd_tables *tables,
     double best = 1e9;
     char err[300];
     for (int rep = 0; rep < 3; rep++) {
-        zmpd_monitor_init(&mon, cfg, model, sink);
+        zmpd_monitor_init(&mon, cfg, tables, sink);
         if (auth) {
             zmpd_auth_close(auth);
             if (zmpd_auth_open(auth, &cfg->secoc, zmpd_binding_default(), 0, 0, err, sizeof err) !=
@@ -123,13 +124,9 @@ int main(int argc, char **argv)
         return 0;
     static zmpd_config cfg;
     zmpd_config_default(&cfg);
-    snprintf(cfg.vehicle, sizeof cfg.vehicle, "%s", vehicle);
     static zmpd_tables tables;
-    char err[600];
-    if (zmpd_tables_build(&tables, &cfg, err, sizeof err) != 0) {
-        fprintf(stderr, "bench_secoc: %s\n", err);
+    if (zfix_tables(&cfg, vehicle, &tables, "bench_secoc") != 0)
         return 1;
-    }
     zsim_config sc;
     zsim_config_default(&sc);
     sc.repeat = 150;
@@ -137,6 +134,7 @@ int main(int argc, char **argv)
     zsim_frames(&tables.vehicle, &sc, zsim_store_frame, &st);
     n_in = st.n;
     /* Inputs signed with key 2 of the key file as the bench's zmpd.ini has it. */
+    char err[600];
     zmpd_secoc_keyfile kf;
     if (zmpd_secoc_keys_load(keyfile, 0, &kf, err, sizeof err) != 0 ||
         zmpd_secoc_keys_find(&kf, 2) < 0) {

@@ -20,6 +20,7 @@
 #include <cmocka.h>
 
 #include "monitor.h"
+#include "zmpd_fixture.h"
 #include "out_frames.h"
 #include "sim_frames.h"
 
@@ -61,12 +62,10 @@ static int setup(void **state)
     zmpd_log_set_level(ZMPD_LOG_ERR);
     fixture *x = calloc(1, sizeof *x);
     zmpd_config_default(&x->cfg);
-    snprintf(x->cfg.vehicle, sizeof x->cfg.vehicle, "%s", VEHICLE);
     x->cfg.horizon = 0.4;
     x->cfg.guard.strategy = ZMP_STRATEGY_RETURN;
-    char err[600];
-    if (zmpd_tables_build(&x->tables, &x->cfg, err, sizeof err) != 0)
-        fail_msg("%s", err);
+    if (zfix_tables(&x->cfg, VEHICLE, &x->tables, "test_attacks") != 0)
+        fail_msg("no tables");
     x->vehicle = x->tables.vehicle;
     zsim_config sc;
     zsim_config_default(&sc);

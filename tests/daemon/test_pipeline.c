@@ -16,6 +16,7 @@
 #include <cmocka.h>
 
 #include "monitor.h"
+#include "zmpd_fixture.h"
 #include "out_frames.h"
 #include "sim_frames.h"
 
@@ -51,12 +52,10 @@ static int setup(void **state)
     zmpd_log_set_level(ZMPD_LOG_ERR);
     fixture *x = calloc(1, sizeof *x);
     zmpd_config_default(&x->cfg);
-    snprintf(x->cfg.vehicle, sizeof x->cfg.vehicle, "%s", VEHICLE);
     x->cfg.horizon = 0.4;
     x->cfg.guard.strategy = ZMP_STRATEGY_RETURN;
-    char err[600];
-    if (zmpd_tables_build(&x->tables, &x->cfg, err, sizeof err) != 0)
-        fail_msg("%s", err);
+    if (zfix_tables(&x->cfg, VEHICLE, &x->tables, "test_pipeline") != 0)
+        fail_msg("no tables");
     x->vehicle = x->tables.vehicle;
     zsim_config_default(&x->sim);
     if (zsim_frames(&x->vehicle, &x->sim, collect, x) != 0)
@@ -654,9 +653,8 @@ static void test_strategy_mpc(void **state)
     zmpd_tables_free(&x->tables);
     x->cfg.guard.strategy = ZMP_STRATEGY_MPC;
     x->cfg.horizon = 0.34;
-    char err[600];
-    if (zmpd_tables_build(&x->tables, &x->cfg, err, sizeof err) != 0)
-        fail_msg("%s", err);
+    if (zfix_tables(&x->cfg, VEHICLE, &x->tables, "test_pipeline") != 0)
+        fail_msg("no tables");
     zmpd_sink sink = { capture_write, &x->out };
     x->out.n = 0;
     assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->tables, sink), 0);
@@ -696,9 +694,8 @@ static void mpc_rerun(fixture *x)
     zmpd_tables_free(&x->tables);
     x->cfg.guard.strategy = ZMP_STRATEGY_MPC;
     x->cfg.horizon = 0.34;
-    char err[600];
-    if (zmpd_tables_build(&x->tables, &x->cfg, err, sizeof err) != 0)
-        fail_msg("%s", err);
+    if (zfix_tables(&x->cfg, VEHICLE, &x->tables, "test_pipeline") != 0)
+        fail_msg("no tables");
     rerun(x);
 }
 

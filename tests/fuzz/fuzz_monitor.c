@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "monitor.h"
+#include "zmpd_fixture.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
@@ -42,12 +43,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (!ready) {
         zmpd_log_set_level(ZMPD_LOG_ERR);
         zmpd_config_default(&cfg);
-        snprintf(cfg.vehicle, sizeof cfg.vehicle, "%s", ZMP_SRCDIR "/vehicles/gmc2500-1989.ini");
-        char err[600];
-        if (zmpd_tables_build(&tables, &cfg, err, sizeof err) != 0) {
-            fprintf(stderr, "%s\n", err);
+        if (zfix_tables(&cfg, ZMP_SRCDIR "/vehicles/gmc2500-1989.ini", &tables, "fuzz_monitor"))
             abort();
-        }
         ready = 1;
     }
     zmpd_sink sink = { check_out, NULL };

@@ -79,6 +79,7 @@ INIH_LIBS  := $(shell $(PKG_CONFIG) --libs inih 2>/dev/null || echo -linih)
 all:
 
 BUILD_TARGETS :=
+BENCH_BINS :=
 CHECK_TARGETS :=
 BENCH_TARGETS :=
 INSTALL_TARGETS :=
@@ -133,6 +134,12 @@ check-format:
 ifneq ($(SANITIZE),1)
 CHECK_TARGETS += check-format
 endif
+
+# make check builds the benches without running them (make bench does),
+# so that a change cannot leave one that no longer compiles.
+CHECK_TARGETS += check-bench-build
+.PHONY: check-bench-build
+check-bench-build: $(BENCH_BINS)
 
 all: $(BUILD_TARGETS)
 

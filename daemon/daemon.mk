@@ -310,6 +310,7 @@ $(ZMPD_TEST_DIR)/bench_pipeline: $(O)/obj/tests/daemon/bench_pipeline.o $(ZMPD_O
 	@mkdir -p $(@D)
 	$(CC) $(ALL_LDFLAGS) -o $@ $^ $(LIB_LIBS) $(ZMPD_LIBS) $(DL_LIBS)
 
+BENCH_BINS += $(ZMPD_TEST_DIR)/bench_pipeline $(ZMPD_TEST_DIR)/bench_secoc
 $(ZMPD_TEST_DIR)/bench_secoc: $(O)/obj/tests/daemon/bench_secoc.o $(ZMPD_OBJ) \
         $(ZMPD_GEN_OBJ) $(ZMPD_SIM_OBJ) $(ZMPD_FIX_OBJ) $(LIBZMP_A)
 	@mkdir -p $(@D)

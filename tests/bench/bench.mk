@@ -17,6 +17,7 @@ $(BENCH_MPC): $(O)/obj/tests/bench/bench_mpc.o $(LIBZMP_A)
 	$(CC) $(ALL_LDFLAGS) -o $@ $< $(LIBZMP_A) $(LIB_LIBS)
 
 BENCH_TARGETS += bench-mpc
+BENCH_BINS += $(BENCH_LIB) $(BENCH_MPC)
 .PHONY: bench-mpc
 bench-mpc: $(BENCH_MPC)
 	$(BENCH_MPC) vehicles/gmc2500-1989.ini 0.34

@@ -111,10 +111,10 @@ include cli/cli.mk
 include tests/unit/unit.mk
 include tests/bench/bench.mk
 include daemon/daemon.mk
-include tools/zmptools/python.mk
+include python/python.mk
 include tools/vm/vm.mk
-include tools/paper.mk
-include tools/validate.mk
+include python/paper.mk
+include python/validate.mk
 include tools/observer.mk
 include bindings/bindings.mk
 include tests/install/install.mk

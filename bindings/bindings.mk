@@ -6,7 +6,7 @@
 #   make check-bindings   (part of make check)
 
 BINDINGS := $(patsubst bindings/%.args,bindings/%.bind.ini,$(wildcard bindings/*.args))
-BIND_CMD = PYTHONDONTWRITEBYTECODE=1 PYTHONPATH=$(CURDIR)/tools $(PYTHON) -m zmptools.bind
+BIND_CMD = PYTHONDONTWRITEBYTECODE=1 PYTHONPATH=$(CURDIR)/python $(PYTHON) -m zmptools.bind
 
 CHECK_TARGETS += check-bindings
 

@@ -3,7 +3,7 @@ LIB_SRC := $(wildcard lib/*.c)
 LIB_OBJ := $(patsubst %.c,$(O)/obj/%.o,$(LIB_SRC))
 
 # The MPC strategy's QP solver, generated at build time by OSQP's code
-# generation (lib/mpc_codegen.py, the osqp package of tools/requirements.txt)
+# generation (lib/mpc_codegen.py, the osqp package of python/requirements.txt)
 # into build/gen/osqp: a build artefact, never committed, never edited, the
 # same source for every build flavour.  OSQP is Apache-2.0.  Its files are
 # compiled as they come: third-party code, built with the standard and the

@@ -27,13 +27,13 @@ if [ ! -x .venv/bin/python ]; then
     "$py" -m venv .venv
 fi
 stamp=.venv/.zmp-requirements
-if [ ! -f "$stamp" ] || ! cmp -s tools/requirements.txt "$stamp"; then
+if [ ! -f "$stamp" ] || ! cmp -s python/requirements.txt "$stamp"; then
     .venv/bin/pip install -q --upgrade pip
-    .venv/bin/pip install -q -r tools/requirements.txt
-    cp tools/requirements.txt "$stamp"
+    .venv/bin/pip install -q -r python/requirements.txt
+    cp python/requirements.txt "$stamp"
 fi
-if [ -f tools/pyproject.toml ]; then
-    # the tree has build/lib/libzmp.so: no bundled copy (tools/setup.py)
-    ZMPTOOLS_NO_LIBZMP=1 .venv/bin/pip install -q --no-deps -e tools/ >/dev/null
+if [ -f python/pyproject.toml ]; then
+    # the tree has build/lib/libzmp.so: no bundled copy (python/setup.py)
+    ZMPTOOLS_NO_LIBZMP=1 .venv/bin/pip install -q --no-deps -e python/ >/dev/null
 fi
 echo "deps: ready"

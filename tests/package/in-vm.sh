@@ -48,6 +48,6 @@ echo "   pkg-config --cflags --libs zmp: $(pkg-config --cflags --libs zmp); the 
 # CI runs the demo's corrected run only (ZMP_PACKAGE_DEMO_RUNS), by hand all
 echo "   closed-loop demo against /usr/sbin/zmpd and the installed libzmp:"
 cd "$repo"
-PYTHONPATH=$repo/tools PYTHONDONTWRITEBYTECODE=1 ZMP_LIB=/usr/lib/$(gcc -print-multiarch)/libzmp.so.0 \
+PYTHONPATH=$repo/python PYTHONDONTWRITEBYTECODE=1 ZMP_LIB=/usr/lib/$(gcc -print-multiarch)/libzmp.so.0 \
     .venv/bin/python -m zmptools.demo --zmpd /usr/sbin/zmpd --out "$ZMP_RESULTS/demo" \
     --runs "${ZMP_PACKAGE_DEMO_RUNS:-with,without,horizon0}" | sed 's/^/     /'

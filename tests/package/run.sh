@@ -5,7 +5,7 @@
 #          tools/vcan-run VM: dpkg -i, zmpd --version, zmp info on the
 #          installed vehicle, the installed zmpd finding /etc/zmp/zmpd.ini,
 #          and the closed-loop demo against the installed zmpd and libzmp.
-#   wheel  the Python wheel built from tools/, installed into a fresh venv
+#   wheel  the Python wheel built from python/, installed into a fresh venv
 #          outside the tree: zmp-replay -o x.log, zmp-decode x.log,
 #          zmp-plot x.log -o x.png, zmp-validate --help, there.
 # Usage: tests/package/run.sh [deb] [wheel]   (default both; .ci/run calls it)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The Python wheel, as a user outside the tree gets it: built from tools/
+# The Python wheel, as a user outside the tree gets it: built from python/
 # (pip wheel), installed into a fresh venv in a temporary directory, then
 # its console scripts run there with no ZMP_* variable and no tree in reach.
 # $1: where to keep the wheel and the outputs (default build/package/wheel).
@@ -11,7 +11,7 @@ rm -rf "$out"; mkdir -p "$out"
 work=$(mktemp -d /tmp/zmp-wheel-test.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 
-"$repo/.venv/bin/pip" wheel -q --no-deps -w "$out" "$repo/tools" > "$out/build.log" 2>&1 \
+"$repo/.venv/bin/pip" wheel -q --no-deps -w "$out" "$repo/python" > "$out/build.log" 2>&1 \
     || { tail -20 "$out/build.log"; fail "pip wheel"; }
 whl=$(ls "$out"/zmptools-*.whl)
 echo "   built $(basename "$whl")"

@@ -177,7 +177,7 @@ _BMAT = (_D * NU) * NX_MAX
 
 
 def repo_root() -> Path | None:
-    """The source tree this package sits in (tools/zmptools/..), if any."""
+    """The source tree this package sits in (python/zmptools/..), if any."""
     return paths.repo_root()
 
 

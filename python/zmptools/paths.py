@@ -22,7 +22,7 @@ class MissingPiece(FileNotFoundError):
 
 
 def repo_root() -> Path | None:
-    """The source tree this package sits in (tools/zmptools/..), if any."""
+    """The source tree this package sits in (python/zmptools/..), if any."""
     root = PACKAGE.parents[1]
     return root if (root / "lib" / "zmp.h").exists() else None
 

@@ -1,5 +1,5 @@
 # make validate: libzmp's linear roll model against CommonRoad's multibody
-# model (tools/zmptools/validate.py, docs/validation.md): the lift-time and
+# model (python/zmptools/validate.py, docs/validation.md): the lift-time and
 # minimum-preview table for the VW Vanagon, about 10 s.
 # make paper-validate: the same table, the Fig. 8(a)/(b)-style contours of
 # minimum preview over amplitude x frequency for both models and a Fig. 6-style
@@ -9,7 +9,7 @@ VALIDATE_DIR       ?= $(O)/validate
 PAPER_VALIDATE_DIR ?= $(O)/paper/validate
 VALIDATE_AMPS      ?= 2:8:7
 VALIDATE_FREQS     ?= 0.2:1.6:8
-ZMP_VALIDATE = ZMP_LIB=$(abspath $(LIBZMP_SO)) PYTHONPATH=$(CURDIR)/tools nice $(PYTHON) -m zmptools.validate
+ZMP_VALIDATE = ZMP_LIB=$(abspath $(LIBZMP_SO)) PYTHONPATH=$(CURDIR)/python nice $(PYTHON) -m zmptools.validate
 
 .PHONY: validate paper-validate
 validate: $(LIBZMP_SO)

@@ -4,7 +4,7 @@ Every number comes from the analysis CLI `zmp` (sweep, peaks, sim, bode,
 info); this module only runs it, keeps its CSV output under OUT/data/, draws
 the figures and hands the data to zmptools.report for REPORT.md.
 
-    PYTHONPATH=tools .venv/bin/python -m zmptools.paper --out build/paper
+    PYTHONPATH=python .venv/bin/python -m zmptools.paper --out build/paper
     ... --cached      # redraw from OUT/data/ without running the CLI again
 """
 from __future__ import annotations

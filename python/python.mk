@@ -1,4 +1,4 @@
-# The Python tools (tools/zmptools), the end-to-end tests over a real vcan,
+# The Python tools (python/zmptools), the end-to-end tests over a real vcan,
 # the latency bench and the demo.
 #
 #   make check-python   unit tests of the tools, no CAN bus (tests/python)
@@ -22,7 +22,7 @@ E2E_TIMEOUT ?= 1500
 E2E_BOOT_TIMEOUT ?= 240
 PY_LIB      := build/lib/libzmp.so
 
-PY_ENV := PYTHONDONTWRITEBYTECODE=1 PYTHONPATH=$(CURDIR)/tools ZMP_LIB=$(CURDIR)/$(PY_LIB)
+PY_ENV := PYTHONDONTWRITEBYTECODE=1 PYTHONPATH=$(CURDIR)/python ZMP_LIB=$(CURDIR)/$(PY_LIB)
 
 ifneq ($(PY_LIB),$(LIBZMP_SO))
 .PHONY: $(PY_LIB)
@@ -40,11 +40,11 @@ $(ZMP_ECHO): $(O)/obj/tools/echo/echo.o
 
 .PHONY: check-python check-lint check-e2e bench-latency demo
 
-# The Python sources through ruff (tools/pyproject.toml says which rules).
+# The Python sources through ruff (python/pyproject.toml says which rules).
 check-lint:
 	@echo "== ruff"
-	@$(CURDIR)/.venv/bin/ruff check --config tools/pyproject.toml --output-format concise \
-	    tools/zmptools dbc bindings
+	@$(CURDIR)/.venv/bin/ruff check --config python/pyproject.toml --output-format concise \
+	    python dbc bindings
 
 # pytest's exit status 5 (nothing collected) is a failure like any other.
 check-python: $(PY_LIB) $(ZMP_CLI) $(ZMPD)

@@ -1,16 +1,16 @@
 # make paper: every figure of the paper's section 4 and build/paper/REPORT.md,
-# from the zmp CLI's sweeps (tools/zmptools/paper.py).  Not part of make check:
+# from the zmp CLI's sweeps (python/zmptools/paper.py).  Not part of make check:
 # it runs the full grids (about 10 s on two cores).
 PAPER_DIR ?= $(O)/paper
 
-# The multibody comparison of issue 6 (tools/validate.mk) runs after the
+# The multibody comparison of issue 6 (python/validate.mk) runs after the
 # paper's figures, never beside them: both write under $(PAPER_DIR).
 # PAPER_VALIDATE=0 skips it (it takes a few minutes).
 PAPER_VALIDATE ?= 1
 
 .PHONY: paper
 paper: $(ZMP_CLI) $(LIBZMP_SO)
-	PYTHONPATH=$(CURDIR)/tools nice $(PYTHON) -m zmptools.paper --zmp $(ZMP_CLI) --out $(PAPER_DIR)
+	PYTHONPATH=$(CURDIR)/python nice $(PYTHON) -m zmptools.paper --zmp $(ZMP_CLI) --out $(PAPER_DIR)
 ifeq ($(PAPER_VALIDATE),1)
 	@$(MAKE) --no-print-directory paper-validate PAPER_VALIDATE_DIR=$(PAPER_DIR)/validate
 endif

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import cantools
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tools"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "python"))
 from zmptools.dbc import crc8_bytes, protect  # noqa: E402
 
 

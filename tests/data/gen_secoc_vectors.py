@@ -12,7 +12,7 @@ once, commit the output, and regenerate only with an intended profile change:
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tools"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "python"))
 from zmptools import secoc  # noqa: E402
 
 RFC_KEY = "2b7e151628aed2a6abf7158809cf4f3c"

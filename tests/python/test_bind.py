@@ -246,5 +246,5 @@ def test_units_table():
 
 def test_help_has_examples():
     p = subprocess.run([sys.executable, "-m", "zmptools.bind", "--help"], capture_output=True,
-                       text=True, cwd=ROOT, env={"PYTHONPATH": str(ROOT / "tools")})
+                       text=True, cwd=ROOT, env={"PYTHONPATH": str(ROOT / "python")})
     assert p.returncode == 0 and "examples:" in p.stdout and "--output-id" in p.stdout

@@ -103,7 +103,7 @@ json.dump(out, sys.stdout)
 @pytest.fixture(scope="module")
 def results(files):
     import json
-    env = dict(os.environ, PYTHONPATH=str(ROOT / "tools"), PYTHONDONTWRITEBYTECODE="1")
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "python"), PYTHONDONTWRITEBYTECODE="1")
     todo = [(ENTRY[t], a.format(d=files).split()) for t, a, _ in CASES]
     p = subprocess.run([sys.executable, "-c", HARNESS], input=json.dumps(todo),
                        capture_output=True, text=True, timeout=600, env=env, cwd=str(files))
@@ -129,7 +129,7 @@ def test_bad_invocation(results, i):
 
 def test_one_real_process(files):
     """The harness above is faithful: the same case as a real process."""
-    env = dict(os.environ, PYTHONPATH=str(ROOT / "tools"), PYTHONDONTWRITEBYTECODE="1")
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "python"), PYTHONDONTWRITEBYTECODE="1")
     p = subprocess.run([sys.executable, "-m", "zmptools.decode", str(files / "line3.log")],
                        capture_output=True, text=True, timeout=120, env=env)
     assert p.returncode == 2 and "Traceback" not in p.stderr

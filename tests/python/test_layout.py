@@ -65,7 +65,7 @@ def intervening(log, binding=None):
 def replay(tmp_path, out, *args):
     p = subprocess.run([sys.executable, "-m", "zmptools.replay", "-m", "1", "--duration", "1.2",
                         "-o", str(out), *args], capture_output=True, text=True, cwd=ROOT,
-                       env={**os.environ, "PYTHONPATH": str(ROOT / "tools")})
+                       env={**os.environ, "PYTHONPATH": str(ROOT / "python")})
     assert p.returncode == 0, p.stderr
 
 
@@ -84,7 +84,7 @@ def test_offline_pipeline_on_each_layout(tmp_path):
     conv = tmp_path / "truck.log"
     p = subprocess.run([sys.executable, "-m", "zmptools.convert", str(blf), str(conv)],
                        capture_output=True, text=True, cwd=ROOT,
-                       env={**os.environ, "PYTHONPATH": str(ROOT / "tools")})
+                       env={**os.environ, "PYTHONPATH": str(ROOT / "python")})
     assert p.returncode == 0, p.stderr
     assert "18FEF100#" in conv.read_text()
     t_truck = intervening(conv, ROOT / "bindings/j1939-vdc.bind.ini")
@@ -96,5 +96,5 @@ def test_convert_refuses_what_it_cannot_read(tmp_path):
     bad.write_text("")
     p = subprocess.run([sys.executable, "-m", "zmptools.convert", str(bad), str(tmp_path / "o.log")],
                        capture_output=True, text=True, cwd=ROOT,
-                       env={**os.environ, "PYTHONPATH": str(ROOT / "tools")})
+                       env={**os.environ, "PYTHONPATH": str(ROOT / "python")})
     assert p.returncode == 2 and "Traceback" not in p.stderr

@@ -17,7 +17,7 @@ ZMP = os.environ.get("ZMP_CLI", str(ROOT / "build" / "bin" / "zmp"))
 VEH = str(ROOT / "vehicles" / "gmc2500-1989.ini")
 SCRIPTS = sorted((ROOT / "scenarios").glob("*.toml"))
 PY = [sys.executable, "-m", "zmptools.script"]
-ENV = dict(os.environ, PYTHONPATH=str(ROOT / "tools"))
+ENV = dict(os.environ, PYTHONPATH=str(ROOT / "python"))
 
 
 def zmp_sim(*args, check=True):

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import cantools
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "tools"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "python"))
 from zmptools.dbc import crc_ok  # noqa: E402  (Python's Crc, not zmpd's)
 
 

@@ -20,7 +20,7 @@
 #include "binding.h"
 #include "log.h"
 
-_Static_assert(ZMPD_CAN_MAX_FILTERS >= ZMPD_BIND_MAX_MSGS + ZMPD_OUT_COUNT + 1,
+_Static_assert(ZMPD_CAN_MAX_FILTERS >= ZMPD_BIND_MAX_MSGS + ZMPD_OWN_IDS_MAX,
                "a filter per bound message, and zmpd's own ids");
 
 enum { EV_CAN = 1, EV_SIG, EV_TICK, EV_RETRY, EV_RELOAD };
@@ -63,10 +63,10 @@ int zmpd_app_init(zmpd_app *a, const zmpd_config *c, char *err, size_t errlen)
     int n = zmpd_binding_filters(bind, ids, masks, ZMPD_CAN_MAX_FILTERS);
     /* And zmpd's own ids: the kernel never hands a socket its own frames,
      * so anything received on those is someone else's. */
-    for (int i = 0; a->cfg.masquerade && i <= ZMPD_OUT_COUNT && n >= 0 && n < ZMPD_CAN_MAX_FILTERS;
-         i++) {
-        const zmpd_outid o =
-            i < ZMPD_OUT_COUNT ? bind->out[i] : zmpd_diag2_id(bind->out[ZMPD_OUT_DIAG]);
+    zmpd_outid own[ZMPD_OWN_IDS_MAX];
+    const int n_own = zmpd_own_ids(bind, own);
+    for (int i = 0; a->cfg.masquerade && i < n_own && n >= 0 && n < ZMPD_CAN_MAX_FILTERS; i++) {
+        const zmpd_outid o = own[i];
         ids[n] = o.ext ? (o.id | CAN_EFF_FLAG) : o.id;
         masks[n++] = (o.ext ? CAN_EFF_MASK : CAN_SFF_MASK) | CAN_EFF_FLAG | CAN_RTR_FLAG;
     }

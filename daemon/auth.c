@@ -204,12 +204,6 @@ static int key_setup(zmpd_secoc_key *k, const zmpd_secoc_keyfile *kf, unsigned i
     return 0;
 }
 
-/* Output i of the signer: the binding's, then ZMP_DIAG2. */
-static zmpd_outid out_id(const zmpd_binding *b, int i)
-{
-    return i < ZMPD_OUT_COUNT ? b->out[i] : zmpd_diag2_id(b->out[ZMPD_OUT_DIAG]);
-}
-
 int zmpd_auth_open(zmpd_auth *a, const zmpd_auth_config *c, const zmpd_binding *b, int live,
                    unsigned owner_uid, char *err, size_t errlen)
 {
@@ -247,8 +241,10 @@ int zmpd_auth_open(zmpd_auth *a, const zmpd_auth_config *c, const zmpd_binding *
     uint32_t ids[ZMPD_AUTH_OUTPUTS_N + ZMPD_BIND_MAX_MSGS];
     zmpd_secoc_dir dirs[ZMPD_AUTH_OUTPUTS_N + ZMPD_BIND_MAX_MSGS];
     int n = 0;
-    for (int i = 0; i < ZMPD_AUTH_OUTPUTS_N; i++) {
-        ids[n] = out_id(b, i).id;
+    _Static_assert(ZMPD_AUTH_OUTPUTS_N == ZMPD_OWN_IDS_MAX, "a channel per own id");
+    a->n_out = zmpd_own_ids(b, a->out_ids);
+    for (int i = 0; i < a->n_out; i++) {
+        ids[n] = a->out_ids[i].id;
         dirs[n++] = ZMPD_SECOC_TX;
     }
     for (int i = 0; i < b->n_msg; i++)
@@ -261,8 +257,8 @@ int zmpd_auth_open(zmpd_auth *a, const zmpd_auth_config *c, const zmpd_binding *
         zmpd_auth_close(a);
         return -1;
     }
-    for (int i = 0; i < ZMPD_AUTH_OUTPUTS_N; i++)
-        a->out_chan[i] = zmpd_secoc_store_chan(&a->store, ZMPD_SECOC_TX, out_id(b, i).id);
+    for (int i = 0; i < a->n_out; i++)
+        a->out_chan[i] = zmpd_secoc_store_chan(&a->store, ZMPD_SECOC_TX, a->out_ids[i].id);
     for (int i = 0; i < b->n_msg; i++)
         if (a->inputs & (1u << i))
             a->in_chan[i] = zmpd_secoc_store_chan(&a->store, ZMPD_SECOC_RX, b->msg[i].id);
@@ -314,10 +310,10 @@ int zmpd_auth_output(zmpd_auth *a, zmpd_frame *f)
         return 0;
     zmpd_secoc_chan *c = NULL;
     int eff = 0;
-    for (int i = 0; i < ZMPD_AUTH_OUTPUTS_N; i++)
-        if (out_id(a->bind, i).id == f->id) {
+    for (int i = 0; i < a->n_out; i++)
+        if (a->out_ids[i].id == f->id) {
             c = a->out_chan[i];
-            eff = out_id(a->bind, i).ext != 0;
+            eff = a->out_ids[i].ext != 0;
         }
     uint64_t fv;
     if (!c || f->len != ZMPD_SECOC_PAYLOAD) {

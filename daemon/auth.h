@@ -19,8 +19,8 @@ typedef enum zmpd_auth_mode {
     ZMPD_AUTH_ALL = 2      /* and accepts only signed inputs (those listed) */
 } zmpd_auth_mode;
 
-/* zmpd's outputs (ZMP_STATUS, ZMP_CORRECTION, ZMP_DIAG) at the binding's ids. */
-/* The binding's outputs and ZMP_DIAG2 (on ZMP_DIAG's id + 1). */
+/* The binding's outputs (ZMP_STATUS, ZMP_CORRECTION, ZMP_DIAG, and
+ * ZMP_BRAKE_REQUEST when it has one) and ZMP_DIAG2 (on ZMP_DIAG's id + 1). */
 #define ZMPD_AUTH_OUTPUTS_N (ZMPD_OUT_COUNT + 1)
 #define ZMPD_AUTH_INPUTS_MAX 200
 
@@ -50,6 +50,8 @@ typedef struct zmpd_auth {
     const zmpd_binding *bind;
     zmpd_secoc_key tx, rx;
     zmpd_secoc_store store;
+    zmpd_outid out_ids[ZMPD_AUTH_OUTPUTS_N]; /* zmpd_own_ids */
+    int n_out;
     zmpd_secoc_chan *out_chan[ZMPD_AUTH_OUTPUTS_N];
     zmpd_secoc_chan *in_chan[ZMPD_BIND_MAX_MSGS];
     uint64_t verified, signed_frames, sign_failed, persist_failed;

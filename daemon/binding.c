@@ -485,11 +485,12 @@ static int binding_key(parser *p, const char *key, const char *val)
     }
 }
 
+static const char *const out_names[ZMPD_OUT_COUNT] = { "status", "correction", "diag", "brake" };
+
 static int output_key(parser *p, const char *key, const char *val)
 {
-    static const char *const keys[ZMPD_OUT_COUNT] = { "status", "correction", "diag" };
     for (int i = 0; i < ZMPD_OUT_COUNT; i++) {
-        if (strcmp(key, keys[i]) != 0)
+        if (strcmp(key, out_names[i]) != 0)
             continue;
         if (p->seen & (1u << i))
             return perr(p, p->line, key, "given twice in this section");
@@ -497,9 +498,10 @@ static int output_key(parser *p, const char *key, const char *val)
         if (parse_id(val, &p->b->out[i].id, &p->b->out[i].ext) < 0)
             return perr(p, p->line, key, "'%s' is not a CAN id (0..0x1FFFFFFF)", val);
         p->out_line[i] = p->line;
+        p->b->out_set |= 1u << i;
         return 0;
     }
-    return perr(p, p->line, key, "unknown key in [output] (status, correction, diag)");
+    return perr(p, p->line, key, "unknown key in [output] (status, correction, diag, brake)");
 }
 
 static int lookup_input(const char *name, const qname **out)
@@ -886,16 +888,21 @@ static int finish(parser *p)
     } else {
         b->sample = b->q_msg[ZMPD_Q_YAW_RATE];
     }
-    static const char *const onames[ZMPD_OUT_COUNT] = { "status", "correction", "diag" };
     for (int i = 0; i < ZMPD_OUT_COUNT; i++) {
-        if (!p->out_line[i])
-            return perr(p, p->line, NULL, "[output]: %s: missing", onames[i]);
+        if (!p->out_line[i]) {
+            if (ZMPD_OUT_REQUIRED & (1u << i))
+                return perr(p, p->line, NULL, "[output]: %s: missing", out_names[i]);
+            continue;
+        }
         for (int j = 0; j < i; j++)
-            if (b->out[j].id == b->out[i].id && b->out[j].ext == b->out[i].ext)
-                return perr(p, p->out_line[i], onames[i], "same id as %s", onames[j]);
+            if (p->out_line[j] && b->out[j].id == b->out[i].id && b->out[j].ext == b->out[i].ext)
+                return perr(p, p->out_line[i], out_names[i], "same id as %s", out_names[j]);
+        if (i != ZMPD_OUT_DIAG && b->out[i].id == b->out[ZMPD_OUT_DIAG].id + 1 &&
+            b->out[i].ext == b->out[ZMPD_OUT_DIAG].ext)
+            return perr(p, p->out_line[i], out_names[i], "same id as ZMP_DIAG2 (diag + 1)");
         int mi = zmpd_binding_find(b, b->out[i].id, b->out[i].ext ? ZMPD_FRAME_EFF : 0);
         if (mi >= 0)
-            return perr(p, p->out_line[i], onames[i], "0x%X is an input: [message %s]",
+            return perr(p, p->out_line[i], out_names[i], "0x%X is an input: [message %s]",
                         (unsigned)b->out[i].id, b->msg[mi].name);
     }
     return 0;

@@ -97,7 +97,10 @@ typedef struct zmpd_outid {
     uint8_t ext;
 } zmpd_outid;
 
-enum { ZMPD_OUT_STATUS = 0, ZMPD_OUT_CORRECTION, ZMPD_OUT_DIAG, ZMPD_OUT_COUNT };
+/* [output]: every id is required but the brake request's (strategies brake
+ * and brake+steer need it; zmpd_config_check says so). */
+enum { ZMPD_OUT_STATUS = 0, ZMPD_OUT_CORRECTION, ZMPD_OUT_DIAG, ZMPD_OUT_BRAKE, ZMPD_OUT_COUNT };
+#define ZMPD_OUT_REQUIRED ((1u << ZMPD_OUT_BRAKE) - 1u)
 
 typedef struct zmpd_binding {
     char name[ZMPD_BIND_NAME_MAX];
@@ -109,6 +112,7 @@ typedef struct zmpd_binding {
     unsigned quantities;     /* bound quantities */
     int q_msg[ZMPD_Q_COUNT]; /* message carrying each quantity, -1 none */
     zmpd_outid out[ZMPD_OUT_COUNT];
+    unsigned out_set; /* bit per output the file gives */
 } zmpd_binding;
 
 /* Load and validate a binding file.  0, or -1 with "file:line: key: what"

@@ -40,7 +40,7 @@
 #define ZMPD_CAN_RX_BATCH 32
 #endif
 #ifndef ZMPD_CAN_MAX_FILTERS
-#define ZMPD_CAN_MAX_FILTERS 16 /* >= ZMPD_BIND_MAX_MSGS */
+#define ZMPD_CAN_MAX_FILTERS 24 /* >= the inputs and zmpd's own ids (app.c) */
 #endif
 /* A received frame's time is the receive batch's CLOCK_MONOTONIC minus the
  * frame's age by its kernel (CLOCK_REALTIME) stamp, the age bounded to

@@ -13,6 +13,7 @@
 #include "zmp_dbc_limits.h"
 
 _Static_assert(ZMP_DBC_ZMP_STATUS_LENGTH == 8 && ZMP_DBC_ZMP_CORRECTION_LENGTH == 8 &&
+                   ZMP_DBC_ZMP_BRAKE_REQUEST_LENGTH == 8 &&
                    ZMP_DBC_ZMP_DIAG_LENGTH == 8 && ZMP_DBC_ZMP_DIAG2_LENGTH == 8,
                "the contract says every frame is 8 bytes");
 _Static_assert(ZMP_DBC_ZMP_DIAG2_FRAME_ID == ZMP_DBC_ZMP_DIAG_FRAME_ID + 1,
@@ -240,6 +241,31 @@ int zmpd_encode_correction(double steer_request, int active, int strategy, int f
     return bad;
 }
 
+int zmpd_encode_brake(const zmpd_brake_msg *m, unsigned counter, zmpd_outid id, zmpd_frame *f)
+{
+    const int bad = isnan(m->force) || isnan(m->mz) || isnan(m->ax) ? 1 : 0;
+    const int on = m->active && !bad;
+    struct zmp_dbc_zmp_brake_request_t b = { 0 };
+    b.active = on ? 1u : 0u;
+    _Static_assert(ZMP_DBC_ZMP_BRAKE_REQUEST_STRATEGY_MAX == 2, "ZMP_BRAKE_REQUEST.Strategy: 0..2");
+    b.strategy = (uint8_t)(m->strategy == ZMPD_STRATEGY_BRAKE         ? 1
+                           : m->strategy == ZMPD_STRATEGY_BRAKE_STEER ? 2
+                                                                      : 0);
+    if (on) {
+        b.yaw_moment_request = zmp_dbc_zmp_brake_request_yaw_moment_request_encode(
+            SAT(m->mz, ZMP_BRAKE_REQUEST_YAW_MOMENT_REQUEST));
+        b.brake_force = zmp_dbc_zmp_brake_request_brake_force_encode(
+            SAT(m->force, ZMP_BRAKE_REQUEST_BRAKE_FORCE));
+        b.decel_request = zmp_dbc_zmp_brake_request_decel_request_encode(
+            SAT(m->ax, ZMP_BRAKE_REQUEST_DECEL_REQUEST));
+        b.wheel = m->side > 0 ? 1u : (m->side < 0 ? 2u : 0u);
+    }
+    frame_init(f, id);
+    (void)zmp_dbc_zmp_brake_request_pack(f->data, &b, sizeof f->data);
+    zmpd_e2e_protect(f->id, f->data, counter);
+    return bad;
+}
+
 void zmpd_encode_diag(const zmpd_diag_msg *m, unsigned counter, zmpd_outid id, zmpd_frame *f)
 {
     struct zmp_dbc_zmp_diag_t d = { 0 };
@@ -262,6 +288,16 @@ zmpd_outid zmpd_diag2_id(zmpd_outid diag)
     return o;
 }
 
+int zmpd_own_ids(const zmpd_binding *b, zmpd_outid ids[ZMPD_OWN_IDS_MAX])
+{
+    int n = 0;
+    for (int i = 0; i < ZMPD_OUT_COUNT; i++)
+        if (b->out_set & (1u << i))
+            ids[n++] = b->out[i];
+    ids[n++] = zmpd_diag2_id(b->out[ZMPD_OUT_DIAG]);
+    return n;
+}
+
 void zmpd_encode_diag2(const zmpd_diag2_msg *m, unsigned counter, zmpd_outid id, zmpd_frame *f)
 {
     struct zmp_dbc_zmp_diag2_t d = { 0 };
@@ -272,6 +308,7 @@ void zmpd_encode_diag2(const zmpd_diag2_msg *m, unsigned counter, zmpd_outid id,
     d.fault_rate = m->fault_rate ? 1u : 0u;
     d.fault_plausibility = m->fault_plausibility ? 1u : 0u;
     d.fault_intrusion = m->fault_intrusion ? 1u : 0u;
+    d.braked = m->braked ? 1u : 0u;
     d.unqualified = (uint8_t)(m->unqualified & ZMP_DBC_ZMP_DIAG2_UNQUALIFIED_MAX);
     d.implausible = (uint8_t)satu(m->implausible, ZMP_DBC_ZMP_DIAG2_IMPLAUSIBLE_MAX);
     d.bad_time = (uint8_t)satu(m->bad_time, ZMP_DBC_ZMP_DIAG2_BAD_TIME_MAX);

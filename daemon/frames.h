@@ -138,6 +138,24 @@ int zmpd_encode_correction(double steer_request, int active, int strategy, int f
                            unsigned counter, zmpd_outid id, zmpd_frame *f);
 void zmpd_encode_diag(const zmpd_diag_msg *m, unsigned counter, zmpd_outid id, zmpd_frame *f);
 
+/* libzmp's ZMP_STRATEGY_BRAKE and _BRAKE_STEER (monitor.c checks them). */
+#define ZMPD_STRATEGY_BRAKE 5
+#define ZMPD_STRATEGY_BRAKE_STEER 6
+
+/* ZMP_BRAKE_REQUEST: what zmpd asks of the brakes (dbc/zmp.dbc). */
+typedef struct zmpd_brake_msg {
+    double force; /* N, >= 0, on the braked wheel */
+    double mz;    /* N m, sign of a positive yaw rate */
+    double ax;    /* m/s^2, >= 0 */
+    int side;     /* +1 left front wheel braked, -1 right front, 0 none */
+    int active;
+    int strategy; /* ZMPD_STRATEGY_BRAKE or _BRAKE_STEER */
+} zmpd_brake_msg;
+
+/* A NaN in force, mz or ax releases the brakes (Active = 0, no force) and
+ * returns 1, like a correction's; an inactive request carries no force. */
+int zmpd_encode_brake(const zmpd_brake_msg *m, unsigned counter, zmpd_outid id, zmpd_frame *f);
+
 /* ZMP_DIAG2: the intrusion and fault side of the supervision.  It goes out
  * on the id after ZMP_DIAG's (0x6F1 with zmp.dbc). */
 typedef struct zmpd_diag2_msg {
@@ -147,10 +165,16 @@ typedef struct zmpd_diag2_msg {
     unsigned implausible;   /* IMU samples failing a plausibility check */
     unsigned bad_time;      /* frames with a time outside the valid range */
     int fault_sequence, fault_rate, fault_plausibility, fault_intrusion; /* now */
+    int braked; /* a brake request was active since the last one */
     unsigned unqualified; /* bit per bound message: not trusted now */
 } zmpd_diag2_msg;
 
 zmpd_outid zmpd_diag2_id(zmpd_outid diag);
+
+/* Every id zmpd sends on: the binding's [output] ids it gives, then
+ * ZMP_DIAG2's.  Returns how many (at most ZMPD_OWN_IDS_MAX). */
+#define ZMPD_OWN_IDS_MAX (ZMPD_OUT_COUNT + 1)
+int zmpd_own_ids(const zmpd_binding *b, zmpd_outid ids[ZMPD_OWN_IDS_MAX]);
 void zmpd_encode_diag2(const zmpd_diag2_msg *m, unsigned counter, zmpd_outid id, zmpd_frame *f);
 
 #endif /* ZMPD_FRAMES_H */

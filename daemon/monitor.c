@@ -415,11 +415,12 @@ static void log_faults(zmpd_monitor *m, int64_t t)
 static int is_own_id(const zmpd_monitor *m, const zmpd_frame *f)
 {
     const int ext = (f->flags & ZMPD_FRAME_EFF) != 0;
-    for (int i = 0; i < ZMPD_OUT_COUNT; i++)
-        if (m->bind->out[i].id == f->id && m->bind->out[i].ext == ext)
+    zmpd_outid own[ZMPD_OWN_IDS_MAX];
+    const int n = zmpd_own_ids(m->bind, own);
+    for (int i = 0; i < n; i++)
+        if (own[i].id == f->id && own[i].ext == ext)
             return 1;
-    const zmpd_outid d2 = zmpd_diag2_id(m->bind->out[ZMPD_OUT_DIAG]);
-    return d2.id == f->id && d2.ext == ext;
+    return 0;
 }
 
 /* A frame zmpd did not send on one of its ids, or an error frame a local

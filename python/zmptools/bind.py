@@ -69,7 +69,7 @@ UNITS = {
               "mps2": 1.0, "g": G0, "mg": G0 * 1e-3, "ft/s^2": 0.3048, "ft/s2": 0.3048},
 }
 OUTPUTS = {"status": ("ZMP_STATUS", 0x180), "correction": ("ZMP_CORRECTION", 0x0C0),
-           "diag": ("ZMP_DIAG", 0x6F0)}
+           "diag": ("ZMP_DIAG", 0x6F0), "brake": ("ZMP_BRAKE_REQUEST", 0x0C1)}
 COUNTER_NAMES = re.compile(r"^(counter|rolling_?counter|alive_?counter|msg_?counter|"
                            r"message_?counter|.*_counter|ctr|cnt)$", re.I)
 CHECKSUM_NAMES = re.compile(r"^(checksum|crc|crc8|.*_checksum|.*_crc|chksum|cs)$", re.I)
@@ -473,7 +473,7 @@ def make_parser() -> argparse.ArgumentParser:
     ap.add_argument("--scale", action="append", metavar="NAME=K",
                     help="SI = DBC value x K, for a unit zmp-bind does not know")
     ap.add_argument("--output-id", action="append", metavar="NAME=0xID",
-                    help="status, correction or diag at this id (8 hex digits: 29-bit); "
+                    help="status, correction, diag or brake at this id (8 hex digits: 29-bit); "
                          "refused if the DBC already uses it")
     ap.add_argument("--cycle-time", action="append", metavar="MESSAGE=MS",
                     help="cycle time of a message the DBC gives none for")

@@ -33,9 +33,12 @@ void zmpd_config_default(zmpd_config *c)
     /* Above anything the paper's corrections ask for (its largest manoeuvre
      * steers 24 deg = 0.42 rad; correction #2 swings up to twice that in one
      * half-cosine of 0.909 s: 1.45 rad/s), so they pass unchanged. */
-    c->max_angle = 0.5;
-    c->max_rate = 2.0;
-    c->max_duration = 10.0;
+    c->steer_limits = (zmpd_authority){ .max = 0.5, .rate = 2.0, .duration = 10.0 };
+    /* Above what the guard's brake asks of a heavy vehicle (the truck's
+     * outer front wheel holds mu F_z = 8.1 kN, built up in 0.12 s: under
+     * 70 kN/s), so its numbers pass unchanged; set a vehicle's own. */
+    c->brake_limits = (zmpd_authority){ .max = 20000.0, .rate = 200000.0, .duration = 10.0 };
+    c->max_decel = 10.0;
     c->log_level = ZMPD_LOG_INFO;
     zmpd_auth_config_default(&c->secoc);
     snprintf(c->user, sizeof c->user, "%s", ZMPD_DEFAULT_USER);
@@ -137,9 +140,13 @@ static const dkey dkeys[] = {
     { "plausibility", "slip", OFF(plaus.slip), 0.0, 1.5 },
     { "plausibility", "slip_tau", OFF(plaus.slip_tau), 0.1, 100.0 },
     { "plausibility", "leak_tau", OFF(plaus.leak_tau), 0.1, 100.0 },
-    { "limits", "max_angle", OFF(max_angle), 0.001, 0.8 },
-    { "limits", "max_rate", OFF(max_rate), 0.001, 100.0 },
-    { "limits", "max_duration", OFF(max_duration), 0.01, 3600.0 },
+    { "limits", "max_angle", OFF(steer_limits.max), 0.001, 0.8 },
+    { "limits", "max_rate", OFF(steer_limits.rate), 0.001, 100.0 },
+    { "limits", "max_duration", OFF(steer_limits.duration), 0.01, 3600.0 },
+    { "limits", "max_brake_force", OFF(brake_limits.max), 1.0, 60000.0 },
+    { "limits", "max_brake_rate", OFF(brake_limits.rate), 1.0, 1e7 },
+    { "limits", "max_brake_duration", OFF(brake_limits.duration), 0.01, 3600.0 },
+    { "limits", "max_decel", OFF(max_decel), 0.01, 15.0 },
     { "trust", "fault_hold", OFF(fault_hold), 0.1, 60.0 },
     { "trust", "intrusion_hold", OFF(intrusion_hold), 0.1, 60.0 },
     { "tables", "speed_step", OFF(speeds.step), 0.01, 20.0 },

@@ -13,6 +13,7 @@
 #include "trust.h"
 #include "plausibility.h"
 #include "auth.h"
+#include "limits.h"
 
 #ifndef ZMPD_PATH_MAX
 #define ZMPD_PATH_MAX 512
@@ -59,9 +60,9 @@ typedef struct zmpd_config {
     int masquerade;          /* 1: frames on zmpd's own ids are intrusions */
     zmpd_plaus_config plaus; /* [plausibility] */
     /* [limits]: authority of a correction, applied after the guard. */
-    double max_angle;    /* rad: |SteerRequest| */
-    double max_rate;     /* rad/s: change of SteerRequest */
-    double max_duration; /* s: from start to hand-back */
+    zmpd_authority steer_limits; /* rad, rad/s, s: SteerRequest */
+    zmpd_authority brake_limits; /* N, N/s, s: BrakeForce */
+    double max_decel;            /* m/s^2: bounds BrakeForce by the mass too */
     int log_level;
     char user[64];          /* the live daemon drops root to this user */
     int seccomp;            /* zmpd_seccomp_mode */

@@ -13,8 +13,8 @@
 #include "zmp_dbc_limits.h"
 
 _Static_assert(ZMP_DBC_ZMP_STATUS_LENGTH == 8 && ZMP_DBC_ZMP_CORRECTION_LENGTH == 8 &&
-                   ZMP_DBC_ZMP_BRAKE_REQUEST_LENGTH == 8 &&
-                   ZMP_DBC_ZMP_DIAG_LENGTH == 8 && ZMP_DBC_ZMP_DIAG2_LENGTH == 8,
+                   ZMP_DBC_ZMP_BRAKE_REQUEST_LENGTH == 8 && ZMP_DBC_ZMP_DIAG_LENGTH == 8 &&
+                   ZMP_DBC_ZMP_DIAG2_LENGTH == 8,
                "the contract says every frame is 8 bytes");
 _Static_assert(ZMP_DBC_ZMP_DIAG2_FRAME_ID == ZMP_DBC_ZMP_DIAG_FRAME_ID + 1,
                "ZMP_DIAG2 follows ZMP_DIAG");

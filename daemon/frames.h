@@ -165,7 +165,7 @@ typedef struct zmpd_diag2_msg {
     unsigned implausible;   /* IMU samples failing a plausibility check */
     unsigned bad_time;      /* frames with a time outside the valid range */
     int fault_sequence, fault_rate, fault_plausibility, fault_intrusion; /* now */
-    int braked; /* a brake request was active since the last one */
+    int braked;           /* a brake request was active since the last one */
     unsigned unqualified; /* bit per bound message: not trusted now */
 } zmpd_diag2_msg;
 

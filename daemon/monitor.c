@@ -152,35 +152,22 @@ static const char *missing_inputs(const zmpd_monitor *m)
 
 static void log_faults(zmpd_monitor *m, int64_t t);
 
-/* Authority in angle and rate, after the guard: the request moves at most
- * max_rate x the time since the last request (one IMU period from the
- * steering at the start) and never beyond max_angle.  t is the guard's. */
+/* Authority in angle and rate, after the guard ([limits], limits.c); t is
+ * the guard's. */
 static double limit_request(zmpd_monitor *m, double req, double t)
 {
     const zmpd_config *c = m->cfg;
-    const double dt = m->corr_active && t > m->last_req_t ? t - m->last_req_t : c->imu_period;
-    const double step = c->max_rate * dt;
-    const double prev = m->corr_active ? m->last_req : m->q[ZMPD_Q_STEER];
-    m->last_req_t = t;
-    double r = req;
-    if (r > prev + step)
-        r = prev + step;
-    if (r < prev - step)
-        r = prev - step;
-    if (r > c->max_angle)
-        r = c->max_angle;
-    if (r < -c->max_angle)
-        r = -c->max_angle;
-    if (r != req && !m->corr_limited) {
-        m->corr_limited = 1;
+    int first;
+    const double r = zmpd_limiter_apply(&m->steer_lim, &c->steer_limits, req, t, c->imu_period,
+                                        m->corr_active, m->q[ZMPD_Q_STEER], &first);
+    if (first) {
         m->total.limited++;
         m->interval2.limited++;
         zmpd_log(ZMPD_LOG_WARNING,
                  "correction limited: request %.4f rad, sent %.4f "
                  "(max_angle %.3f rad, max_rate %.3f rad/s)",
-                 req, r, c->max_angle, c->max_rate);
+                 req, r, c->steer_limits.max, c->steer_limits.rate);
     }
-    m->last_req = r;
     return r;
 }
 
@@ -345,9 +332,7 @@ static void on_sample(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
         out.warning = fabs(y_prev) >= m->cfg->guard.warn;
     if (out.triggered) {
         m->total.triggers++;
-        m->corr_t0 = t;
-        m->corr_limited = 0;
-        m->last_req = steer;
+        zmpd_limiter_start(&m->steer_lim, t, steer);
         zmpd_log(ZMPD_LOG_INFO, "correction %s started at t=%.3f s: previewed yZMP %.3f",
                  zmpd_strategy_name(m->cfg->guard.strategy), t, y_prev);
     }
@@ -358,7 +343,7 @@ static void on_sample(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
                          "full-authority fallback",
                          m->mpc.cfg.y_max);
     }
-    if (out.active && t - m->corr_t0 > m->cfg->max_duration) {
+    if (out.active && zmpd_limiter_expired(&m->steer_lim, &m->cfg->steer_limits, t)) {
         /* Authority in time: hand back, however the guard sees it. */
         zmp_guard_reset(&m->guard);
         out.active = 0;
@@ -368,7 +353,7 @@ static void on_sample(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
         zmpd_log(ZMPD_LOG_WARNING,
                  "correction ended by the duration limit (%.2f s): "
                  "steering handed back",
-                 m->cfg->max_duration);
+                 m->cfg->steer_limits.duration);
     }
     if (out.active) {
         double req = zmp_guard_command(&m->guard, t + m->cfg->imu_period, steer);

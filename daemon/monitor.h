@@ -12,6 +12,7 @@
 #include "bus.h"
 #include "config.h"
 #include "frames.h"
+#include "limits.h"
 #include "log.h"
 #include "plausibility.h"
 #include "tables.h"
@@ -51,13 +52,10 @@ typedef struct zmpd_monitor {
     int plaus_rewarm;       /* after that fault: no correction until
                                the check has run (zmpd_plaus_warm) */
     /* Authority limits of the running correction (config [limits]). */
-    double corr_t0;    /* guard time of its start */
-    double last_req;   /* last SteerRequest sent ... */
-    double last_req_t; /* ... at this guard time */
-    int corr_limited;  /* a limit cut it (counted once) */
-    int limit_block;   /* ended by the duration limit: no new
-                          one until |preview| < warn */
-    zmpd_auth *auth;   /* NULL: classical frames (secoc off) */
+    zmpd_limiter steer_lim; /* the running correction's SteerRequest */
+    int limit_block;        /* ended by the duration limit: no new
+                               one until |preview| < warn */
+    zmpd_auth *auth;        /* NULL: classical frames (secoc off) */
     zmp_observer obs;
     zmp_guard guard;
     zmp_mpc mpc; /* strategy mpc: holds a generated solver */

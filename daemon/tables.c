@@ -83,8 +83,8 @@ void zmpd_mpc_config(const zmpd_config *c, zmp_mpc_config *mc)
     mc->period = c->imu_period;
     /* Plan within the authority of [limits], not beyond it to be cut after:
      * a cut plan is no longer the one that keeps yZMP within its bound. */
-    mc->max_angle = fmin(mc->max_angle, c->max_angle);
-    mc->max_rate = fmin(mc->max_rate, c->max_rate);
+    mc->max_angle = fmin(mc->max_angle, c->steer_limits.max);
+    mc->max_rate = fmin(mc->max_rate, c->steer_limits.rate);
 }
 
 void zmpd_tables_free(zmpd_tables *m)

@@ -121,6 +121,28 @@ def main():
         w("    { %r, %d, %d, %d, %d, %s }," % (steer, act, strat, fb, ctr, cbytes(data)))
     w("};\n")
 
+    br = db.get_message_by_name("ZMP_BRAKE_REQUEST")
+    w("typedef struct vec_brake { double force, mz, ax; int side, active, strategy; unsigned counter;")
+    w("                           uint8_t data[8]; } vec_brake;")
+    w("/* strategy: the bus's 0 NONE, 1 BRAKE, 2 BRAKE_STEER; side +1 left, -1 right */")
+    w("static const vec_brake VEC_BRAKE[] = {")
+    cases = [(0.0, 0.0, 0.0, 0, 0, 1), (60000.0, 60000.0, 15.0, 1, 1, 1),
+             (60000.0, -60000.0, 15.0, -1, 1, 2)]
+    rb = random.Random(193)   # its own stream: the other vectors stay as they were
+    for _ in range(6):
+        f = rb.uniform(0, 20000)
+        side = rb.choice((1, -1))
+        cases.append((f, side * f * rb.uniform(0.7, 1.0), f / rb.uniform(2000, 9000), side,
+                      1, rb.choice((1, 2))))
+    for i, (force, mz, ax, side, act, strat) in enumerate(cases):
+        ctr = (i * 5 + 1) % 16
+        wheel = {1: 1, -1: 2, 0: 0}[side]
+        data = encode(br, {"Active": act, "Strategy": strat, "YawMomentRequest": mz,
+                           "BrakeForce": force, "Wheel": wheel, "DecelRequest": ax}, ctr)
+        w("    { %r, %r, %r, %d, %d, %d, %d, %s }," % (force, mz, ax, side, act, strat, ctr,
+                                                       cbytes(data)))
+    w("};\n")
+
     dg = db.get_message_by_name("ZMP_DIAG")
     names = ["BadLength", "BadCrc", "CounterJumps", "StaleInputs", "OutOfRange",
              "BusErrors", "Overruns"]

@@ -164,6 +164,8 @@ static void test_vehicle_layout(void **state)
     assert_int_equal(b.sample, b.q_msg[ZMPD_Q_YAW_RATE]); /* default sample_on */
     assert_int_equal(b.out[ZMPD_OUT_STATUS].ext, 0);
     assert_int_equal(b.out[ZMPD_OUT_CORRECTION].ext, 1); /* eight digits */
+    /* no brake id: that binding cannot brake (zmpd_config_check) */
+    assert_int_equal(b.out_set, ZMPD_OUT_REQUIRED);
 
     /* KIN: yaw 0x2FF -> (767 - 512) deg/s, inverted; ay raw 0x155. */
     zmpd_frame f = { .id = 0x24, .len = 8 };
@@ -253,6 +255,8 @@ static void test_default_binding(void **state)
     assert_int_equal(b->out[ZMPD_OUT_STATUS].id, 0x180);
     assert_int_equal(b->out[ZMPD_OUT_CORRECTION].id, 0x0C0);
     assert_int_equal(b->out[ZMPD_OUT_DIAG].id, 0x6F0);
+    assert_int_equal(b->out[ZMPD_OUT_BRAKE].id, 0x0C1);
+    assert_int_equal(b->out_set, (1u << ZMPD_OUT_COUNT) - 1u);
     static zmpd_binding f;
     if (zmpd_binding_load(ZMP_SRCDIR "/bindings/zmp.bind.ini", &f, err, sizeof err) < 0)
         fail_msg("%s", err);
@@ -285,6 +289,11 @@ static const bad_case BAD[] = {
     { "status = 0x7A0\n", "status = 0x25\n", "t.ini:5: status: 0x25 is an input: [message SWA]" },
     { "diag = 0x7A2\n", "diag = 0x7A0\n", "t.ini:7: diag: same id as status" },
     { "diag = 0x7A2\n", "", "[output]: diag: missing" },
+    { "diag = 0x7A2\n", "diag = 0x7A2\nbrake = 0x7A0\n", "t.ini:8: brake: same id as status" },
+    { "diag = 0x7A2\n", "diag = 0x7A2\nbrake = 0x7A3\n",
+      "t.ini:8: brake: same id as ZMP_DIAG2 (diag + 1)" },
+    { "diag = 0x7A2\n", "diag = 0x7A2\nbrake = 0x25\n",
+      "t.ini:8: brake: 0x25 is an input: [message SWA]" },
     { "start_bit = 17\n", "start_bit = 3\n", "overlaps" },
     { "checksum_start_bit = 63\n", "checksum_start_bit = 51\n",
       "t.ini:8: checksum_kind: this kind needs an unsigned 8-bit checksum on one byte" },

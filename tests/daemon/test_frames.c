@@ -146,6 +146,49 @@ static void test_correction_vectors(void **state)
     }
 }
 
+static void test_brake_vectors(void **state)
+{
+    (void)state;
+    for (size_t i = 0; i < N(VEC_BRAKE); i++) {
+        const vec_brake *v = &VEC_BRAKE[i];
+        const zmpd_brake_msg m = {
+            v->force, v->mz,     v->ax,
+            v->side,  v->active, v->strategy == 2 ? ZMPD_STRATEGY_BRAKE_STEER : ZMPD_STRATEGY_BRAKE
+        };
+        zmpd_frame f;
+        assert_int_equal(zmpd_encode_brake(&m, v->counter, OUT(ZMPD_OUT_BRAKE), &f), 0);
+        assert_int_equal(f.id, 0x0c1);
+        assert_memory_equal(f.data, v->data, 8);
+    }
+}
+
+/* Beyond the DBC's range the request saturates; a NaN anywhere releases
+ * the brakes (counted by the caller), as an inactive request does. */
+static void test_brake_saturation_and_nan(void **state)
+{
+    (void)state;
+    const zmpd_outid br = OUT(ZMPD_OUT_BRAKE);
+    zmpd_frame a, b;
+    const zmpd_brake_msg big = { 1e6, -1e9, 99.0, -1, 1, ZMPD_STRATEGY_BRAKE };
+    const zmpd_brake_msg top = { 60000.0, -60000.0, 15.0, -1, 1, ZMPD_STRATEGY_BRAKE };
+    assert_int_equal(zmpd_encode_brake(&big, 4, br, &a), 0);
+    assert_int_equal(zmpd_encode_brake(&top, 4, br, &b), 0);
+    assert_memory_equal(a.data, b.data, 8);
+    const zmpd_brake_msg off = { 0.0, 0.0, 0.0, 0, 0, ZMPD_STRATEGY_BRAKE };
+    assert_int_equal(zmpd_encode_brake(&off, 4, br, &b), 0);
+    for (int i = 0; i < 3; i++) {
+        zmpd_brake_msg m = { 5000.0, 4000.0, 1.5, 1, 1, ZMPD_STRATEGY_BRAKE };
+        double *v[3] = { &m.force, &m.mz, &m.ax };
+        *v[i] = NAN;
+        assert_int_equal(zmpd_encode_brake(&m, 4, br, &a), 1);
+        assert_memory_equal(a.data, b.data, 8);
+    }
+    /* an inactive request carries no force, whatever it was given */
+    const zmpd_brake_msg stale = { 5000.0, 4000.0, 1.5, 1, 0, ZMPD_STRATEGY_BRAKE };
+    assert_int_equal(zmpd_encode_brake(&stale, 4, br, &a), 0);
+    assert_memory_equal(a.data, b.data, 8);
+}
+
 static void test_diag_vectors(void **state)
 {
     (void)state;
@@ -822,17 +865,30 @@ static void test_config_lines(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_crc_parameters),        cmocka_unit_test(test_input_vectors_decode),
-        cmocka_unit_test(test_input_vectors_encode),  cmocka_unit_test(test_status_vectors),
-        cmocka_unit_test(test_correction_vectors),    cmocka_unit_test(test_diag_vectors),
-        cmocka_unit_test(test_output_saturation),     cmocka_unit_test(test_output_nan),
-        cmocka_unit_test(test_counter_rule),          cmocka_unit_test(test_decode_rejects),
-        cmocka_unit_test(test_supervision),           cmocka_unit_test(test_trust_requalify),
-        cmocka_unit_test(test_trust_faults),          cmocka_unit_test(test_log_parse),
-        cmocka_unit_test(test_log_format_text),       cmocka_unit_test(test_log_source),
-        cmocka_unit_test(test_log_source_long_line),  cmocka_unit_test(test_log_source_time_bounds),
-        cmocka_unit_test(test_log_source_read_error), cmocka_unit_test(test_config_example),
-        cmocka_unit_test(test_config_errors),         cmocka_unit_test(test_config_lines),
+        cmocka_unit_test(test_crc_parameters),
+        cmocka_unit_test(test_input_vectors_decode),
+        cmocka_unit_test(test_input_vectors_encode),
+        cmocka_unit_test(test_status_vectors),
+        cmocka_unit_test(test_correction_vectors),
+        cmocka_unit_test(test_diag_vectors),
+        cmocka_unit_test(test_brake_vectors),
+        cmocka_unit_test(test_brake_saturation_and_nan),
+        cmocka_unit_test(test_output_saturation),
+        cmocka_unit_test(test_output_nan),
+        cmocka_unit_test(test_counter_rule),
+        cmocka_unit_test(test_decode_rejects),
+        cmocka_unit_test(test_supervision),
+        cmocka_unit_test(test_trust_requalify),
+        cmocka_unit_test(test_trust_faults),
+        cmocka_unit_test(test_log_parse),
+        cmocka_unit_test(test_log_format_text),
+        cmocka_unit_test(test_log_source),
+        cmocka_unit_test(test_log_source_long_line),
+        cmocka_unit_test(test_log_source_time_bounds),
+        cmocka_unit_test(test_log_source_read_error),
+        cmocka_unit_test(test_config_example),
+        cmocka_unit_test(test_config_errors),
+        cmocka_unit_test(test_config_lines),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

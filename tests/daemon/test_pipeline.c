@@ -599,8 +599,8 @@ static void test_authority_limits(void **state)
         assert_int_equal(x->mon.total.limited, 0);
     }
     x->cfg.guard.strategy = ZMP_STRATEGY_COUNTER;
-    x->cfg.max_angle = 0.1;
-    x->cfg.max_rate = 0.2;
+    x->cfg.steer_limits.max = 0.1;
+    x->cfg.steer_limits.rate = 0.2;
     rerun(x);
     static double steer[CAPTURE_MAX];
     const int n = corrections(&x->out, steer, CAPTURE_MAX);
@@ -612,9 +612,9 @@ static void test_authority_limits(void **state)
             assert_true(fabs(steer[i] - steer[i - 1]) <= 0.2 * 0.01 + 1e-4);
     }
     /* Duration: latched, the correction would hold to the end of the run. */
-    x->cfg.max_angle = 0.5;
-    x->cfg.max_rate = 2.0;
-    x->cfg.max_duration = 0.5;
+    x->cfg.steer_limits.max = 0.5;
+    x->cfg.steer_limits.rate = 2.0;
+    x->cfg.steer_limits.duration = 0.5;
     x->cfg.guard.strategy = ZMP_STRATEGY_RETURN;
     rerun(x);
     int64_t on = -1, off = -1;
@@ -702,8 +702,8 @@ static void mpc_rerun(fixture *x)
 static void test_mpc_authority_limits(void **state)
 {
     fixture *x = *state;
-    x->cfg.max_angle = 0.03;
-    x->cfg.max_rate = 0.1;
+    x->cfg.steer_limits.max = 0.03;
+    x->cfg.steer_limits.rate = 0.1;
     mpc_rerun(x);
     zmp_mpc_config mc;
     zmpd_mpc_config(&x->cfg, &mc);
@@ -718,9 +718,9 @@ static void test_mpc_authority_limits(void **state)
     }
     /* Duration: the hand-back comes at the limit, and no new take-over
      * follows while the preview stays high. */
-    x->cfg.max_angle = 0.5;
-    x->cfg.max_rate = 2.0;
-    x->cfg.max_duration = 0.2;
+    x->cfg.steer_limits.max = 0.5;
+    x->cfg.steer_limits.rate = 2.0;
+    x->cfg.steer_limits.duration = 0.2;
     mpc_rerun(x);
     int64_t on = -1, off = -1;
     int takeovers = 0, was = 0;

@@ -133,7 +133,8 @@ int __wrap_setsockopt(int fd, int level, int name, const void *val, socklen_t le
         const struct can_filter *fl = val;
         for (int i = 0; i < k.n_filters; i++)
             assert_true((fl[i].can_id >= 0x100 && fl[i].can_id <= 0x104) || fl[i].can_id == 0x0C0 ||
-                        fl[i].can_id == 0x180 || fl[i].can_id == 0x6F0 || fl[i].can_id == 0x6F1);
+                        fl[i].can_id == 0x0C1 || fl[i].can_id == 0x180 || fl[i].can_id == 0x6F0 ||
+                        fl[i].can_id == 0x6F1);
     } else if (level == SOL_CAN_RAW && name == CAN_RAW_ERR_FILTER) {
         k.err_filter = *(const can_err_mask_t *)val;
     } else if (level == SOL_CAN_RAW && name == CAN_RAW_FD_FRAMES) {
@@ -389,7 +390,7 @@ static void test_socket_setup(void **state)
 {
     (void)state;
     assert_true(app.link_up);
-    assert_int_equal(k.n_filters, 9); /* the inputs and zmpd's own ids */
+    assert_int_equal(k.n_filters, 10); /* the inputs and zmpd's own ids */
     assert_int_equal(k.err_filter, CAN_ERR_MASK);
     assert_true(k.timestamps && k.rxq_ovfl && k.bound);
     assert_int_equal(k.fd_frames, 1);

@@ -101,6 +101,21 @@ static const vec_corr VEC_CORR[] = {
     { -0.42, 1, 3, 1, 14, {0x8f, 0x0e, 0x30, 0xdf, 0x0f, 0x00, 0x00, 0x00} },
 };
 
+typedef struct vec_brake { double force, mz, ax; int side, active, strategy; unsigned counter;
+                           uint8_t data[8]; } vec_brake;
+/* strategy: the bus's 0 NONE, 1 BRAKE, 2 BRAKE_STEER; side +1 left, -1 right */
+static const vec_brake VEC_BRAKE[] = {
+    { 0.0, 0.0, 0.0, 0, 0, 1, 1, {0xa3, 0x21, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00} },
+    { 60000.0, 60000.0, 15.0, 1, 1, 1, 6, {0x34, 0x36, 0x30, 0x75, 0x30, 0xf5, 0xb8, 0x0b} },
+    { 60000.0, -60000.0, 15.0, -1, 1, 2, 11, {0xd8, 0x5b, 0xd0, 0x8a, 0x30, 0x75, 0xb9, 0x0b} },
+    { 11235.855141553911, 11140.258428237019, 1.902029442302599, 1, 1, 1, 0, {0xf3, 0x30, 0xc2, 0x15, 0xf2, 0x95, 0x7c, 0x01} },
+    { 486.6224992125878, 475.5347913146044, 0.08355909450606218, 1, 1, 1, 5, {0x28, 0x35, 0xee, 0x00, 0xf3, 0x80, 0x10, 0x00} },
+    { 18746.318700246724, -15952.580673409302, 4.731461818882633, -1, 1, 2, 10, {0x9f, 0x5a, 0xd8, 0xe0, 0x9d, 0x24, 0xb3, 0x03} },
+    { 11101.483754046361, 10976.042003719953, 3.1560476562276825, 1, 1, 1, 15, {0x4b, 0x3f, 0x70, 0x15, 0xaf, 0x95, 0x78, 0x02} },
+    { 5659.825048228598, -5290.134550576069, 0.714005482501122, -1, 1, 2, 4, {0x84, 0x54, 0xab, 0xf5, 0x0e, 0x0b, 0x8f, 0x00} },
+    { 18723.853839691146, -16029.775604674871, 7.115714391062884, -1, 1, 2, 9, {0x87, 0x59, 0xb1, 0xe0, 0x92, 0x24, 0x91, 0x05} },
+};
+
 typedef struct vec_diag { unsigned v[7]; unsigned counter; uint8_t data[8]; } vec_diag;
 /* v: BadLength, BadCrc, CounterJumps, StaleInputs, OutOfRange, BusErrors, Overruns */
 static const vec_diag VEC_DIAG[] = {

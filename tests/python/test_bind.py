@@ -80,7 +80,9 @@ def test_gm_binding_with_free_ids(run, tmp_path):
                             "--output-id", "diag=0x000007A2"], tmp_path)
     assert p.returncode == 0, p.stderr
     b = ini(out.read_text())
-    assert b["output"] == {"status": "0x7A0", "correction": "0x7A1", "diag": "0x000007A2"}
+    # the brake request keeps zmp's default, free on this bus
+    assert b["output"] == {"status": "0x7A0", "correction": "0x7A1", "diag": "0x000007A2",
+                           "brake": "0x0C1"}
     sw = b["input steering_wheel_angle"]
     assert (sw["start_bit"], sw["length"], sw["byte_order"], sw["signed"]) == ("15", "16", "motorola", "1")
     assert float(sw["scale"]) == pytest.approx(math.pi / 180)
@@ -136,7 +138,8 @@ BASE = ["--dbc", ZMP, "--input", "yaw_rate=IMU.YawRate", "--input", "lat_accel=I
     (["--checksum", "honda"], ["not one of zmp_crc8, toyota"]),
     (["--output-id", "status=0x101"], ["collides with message STEERING"]),
     (["--output-id", "status=0x20000000"], ["outside 0..0x1FFFFFFF"]),
-    (["--output-id", "brake=0x7A0"], ["not one of status, correction, diag"]),
+    (["--output-id", "horn=0x7A0"], ["not one of status, correction, diag, brake"]),
+    (["--output-id", "status=0x7A0", "--output-id", "brake=0x7A0"], ["share an id"]),
     (["--output-id", "status=0x7A0", "--output-id", "diag=0x7A0"], ["share an id"]),
     (["--source-address", "IMU=0x0B"], ["not a J1939 message"]),
 ])

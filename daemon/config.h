@@ -13,7 +13,7 @@
 #include "trust.h"
 #include "plausibility.h"
 #include "auth.h"
-#include "limits.h"
+#include "authority.h"
 
 #ifndef ZMPD_PATH_MAX
 #define ZMPD_PATH_MAX 512

@@ -17,7 +17,7 @@ ZMPD_GEN := $(O)/gen
 CRYPTO_LIBS := $(shell $(PKG_CONFIG) --libs libcrypto 2>/dev/null || echo -lcrypto)
 DL_LIBS := -ldl
 
-ZMPD_SRC := daemon/crc.c daemon/frames.c daemon/binding.c daemon/trust.c daemon/plausibility.c daemon/limits.c \
+ZMPD_SRC := daemon/crc.c daemon/frames.c daemon/binding.c daemon/trust.c daemon/plausibility.c daemon/authority.c \
             daemon/bus.c daemon/log.c daemon/config.c daemon/monitor.c daemon/tables.c daemon/app.c daemon/sandbox.c \
             daemon/crypto.c daemon/secoc.c daemon/secoc_files.c daemon/auth.c
 ZMPD_OBJ := $(patsubst %.c,$(O)/obj/%.o,$(ZMPD_SRC))
@@ -270,7 +270,7 @@ $(FUZZ_DIR)/fuzz_binding: tests/fuzz/fuzz_binding.c daemon/frames.c daemon/crc.c
 $(FUZZ_DIR)/fuzz_secoc: tests/fuzz/fuzz_secoc.c daemon/secoc.c daemon/crypto.c $(FUZZ_DIR)/gen/zmp_dbc.c
 	$(FUZZ_CC) $(FUZZ_FLAGS) -o $@ $^ $(CRYPTO_LIBS) $(DL_LIBS)
 
-FUZZ_ZMPD_SRC := daemon/frames.c daemon/trust.c daemon/plausibility.c daemon/limits.c daemon/crc.c daemon/log.c \
+FUZZ_ZMPD_SRC := daemon/frames.c daemon/trust.c daemon/plausibility.c daemon/authority.c daemon/crc.c daemon/log.c \
     daemon/config.c daemon/monitor.c daemon/tables.c daemon/crypto.c daemon/secoc.c daemon/secoc_files.c daemon/auth.c
 $(FUZZ_DIR)/fuzz_monitor: tests/fuzz/fuzz_monitor.c tests/daemon/zmpd_fixture.c $(FUZZ_ZMPD_SRC) $(FUZZ_DIR)/gen/zmp_dbc.c $(FUZZ_BIND) $(LIB_SRC) $(OSQP_SRC)
 	$(FUZZ_CC) $(FUZZ_FLAGS) $(OSQP_INC) -I$(OSQP_GEN)/inc/private -DZMP_SRCDIR=\"$(CURDIR)\" \

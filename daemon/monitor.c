@@ -152,7 +152,7 @@ static const char *missing_inputs(const zmpd_monitor *m)
 
 static void log_faults(zmpd_monitor *m, int64_t t);
 
-/* Authority in angle and rate, after the guard ([limits], limits.c); t is
+/* Authority in angle and rate, after the guard ([limits], authority.c); t is
  * the guard's. */
 static double limit_request(zmpd_monitor *m, double req, double t)
 {

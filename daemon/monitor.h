@@ -12,7 +12,7 @@
 #include "bus.h"
 #include "config.h"
 #include "frames.h"
-#include "limits.h"
+#include "authority.h"
 #include "log.h"
 #include "plausibility.h"
 #include "tables.h"

@@ -1,7 +1,7 @@
 /*
- * limits.c - [limits]: amplitude, rate and duration of an actuator request.
+ * authority.c - [limits]: amplitude, rate and duration of an actuator request.
  */
-#include "limits.h"
+#include "authority.h"
 
 void zmpd_limiter_start(zmpd_limiter *l, double t, double from)
 {

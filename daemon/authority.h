@@ -1,12 +1,12 @@
 /*
- * limits.h - the authority of a request zmpd sends to an actuator
+ * authority.h - the authority of a request zmpd sends to an actuator
  * ([limits]): bounded in amplitude, in rate against what it sent last (or
  * what the actuator held when the request started), and in duration from
  * its start.  The steering correction and the brake request both go
  * through it, each with its own bounds and state.
  */
-#ifndef ZMPD_LIMITS_H
-#define ZMPD_LIMITS_H
+#ifndef ZMPD_AUTHORITY_H
+#define ZMPD_AUTHORITY_H
 
 typedef struct zmpd_authority {
     double max;      /* |request| */
@@ -32,4 +32,4 @@ double zmpd_limiter_apply(zmpd_limiter *l, const zmpd_authority *a, double req, 
 /* 1 when the request has run longer than its duration at guard time t. */
 int zmpd_limiter_expired(const zmpd_limiter *l, const zmpd_authority *a, double t);
 
-#endif /* ZMPD_LIMITS_H */
+#endif /* ZMPD_AUTHORITY_H */

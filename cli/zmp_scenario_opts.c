@@ -64,14 +64,15 @@ int cli_scen_build(const char *cmd, const cli_scen_opts *o, double speed, zmp_sc
     return 0;
 }
 
-/* Returns 1 if handled, 0 if not an MPC option, 2 on error. */
-int cli_mpc_opt(const char *cmd, int o, int *use_mpc, zmp_mpc_config *mc)
+/* Returns 1 if handled, 0 if not a strategy option, 2 on error. */
+int cli_mpc_opt(const char *cmd, int o, zmp_strategy *alt, zmp_mpc_config *mc, zmp_guard_config *gc)
 {
     switch (o) {
     case OPT_STRATEGY:
-        if (strcmp(optarg, "mpc"))
-            return cli_usage_error(cmd, "--strategy is mpc (the maneuver sets the others)");
-        *use_mpc = 1;
+        if (zmp_strategy_parse(optarg, alt) != ZMP_OK ||
+            (*alt != ZMP_STRATEGY_MPC && *alt != ZMP_STRATEGY_BRAKE))
+            return cli_usage_error(cmd, "--strategy is mpc or brake (the maneuver sets the "
+                                        "others; brake+steer is not built)");
         return 1;
     case OPT_YMAX:
         if (cli_number(cmd, "--y-max", optarg, &mc->y_max))
@@ -83,7 +84,37 @@ int cli_mpc_opt(const char *cmd, int o, int *use_mpc, zmp_mpc_config *mc)
         if (cli_number(cmd, "--mpc-rho", optarg, &mc->rho))
             return 2;
         return mc->rho >= 0.0 && mc->rho < 1e6 ? 1 : cli_usage_error(cmd, "--mpc-rho must be >= 0");
+    case OPT_BRAKE_FORCE:
+        if (cli_number(cmd, "--brake-force", optarg, &gc->brake_force_max))
+            return 2;
+        return gc->brake_force_max >= 0.0 && gc->brake_force_max <= 1e6
+                   ? 1
+                   : cli_usage_error(cmd, "--brake-force is 0..1e6 N");
+    case OPT_BRAKE_TAU:
+        if (cli_number(cmd, "--brake-tau", optarg, &gc->brake_tau))
+            return 2;
+        return gc->brake_tau > 0.0 && gc->brake_tau <= 10.0
+                   ? 1
+                   : cli_usage_error(cmd, "--brake-tau is in (0, 10] s");
+    case OPT_BRAKE_DURATION:
+        if (cli_number(cmd, "--brake-duration", optarg, &gc->brake_duration))
+            return 2;
+        return gc->brake_duration > 0.0 && gc->brake_duration <= 3600.0
+                   ? 1
+                   : cli_usage_error(cmd, "--brake-duration is in (0, 3600] s");
     }
+    return 0;
+}
+
+int cli_brake_check(const char *cmd, zmp_strategy alt, const zmp_guard_config *gc)
+{
+    zmp_guard_config d;
+    zmp_guard_config_default(&d);
+    if (alt != ZMP_STRATEGY_BRAKE &&
+        (gc->brake_force_max != d.brake_force_max || gc->brake_tau != d.brake_tau ||
+         gc->brake_duration != d.brake_duration))
+        return cli_usage_error(cmd, "--brake-force, --brake-tau and --brake-duration need "
+                                    "--strategy brake");
     return 0;
 }
 

@@ -36,7 +36,10 @@ enum {
     OPT_YMAX,
     OPT_HORIZON,
     OPT_RHO,
-    OPT_MPCDRIVER
+    OPT_MPCDRIVER,
+    OPT_BRAKE_FORCE,
+    OPT_BRAKE_TAU,
+    OPT_BRAKE_DURATION
 };
 
 /* Options common to all three. */
@@ -74,22 +77,34 @@ int cli_scen_build(const char *cmd, const cli_scen_opts *o, double speed, zmp_sc
     "  --duration S       simulated time (default: manoeuvre + corrections + 3 s)\n"               \
     "  --initial zero|trim  zero state (paper) or straight-line trim on the bank\n"
 
-/* ---- the MPC strategy's options (sim and sweep) -------------------------- */
+/* ---- the MPC and brake strategies' options (sim and sweep) --------------- */
 #define MPC_OPTS                                                                                   \
     { "strategy", required_argument, 0, OPT_STRATEGY },                                            \
-        { "y-max", required_argument, 0, OPT_YMAX },                                               \
+        { "y-max", required_argument, 0, OPT_YMAX }, { "mpc-rho", required_argument, 0, OPT_RHO }, \
+        { "brake-force", required_argument, 0, OPT_BRAKE_FORCE },                                  \
+        { "brake-tau", required_argument, 0, OPT_BRAKE_TAU },                                      \
     {                                                                                              \
-        "mpc-rho", required_argument, 0, OPT_RHO                                                   \
+        "brake-duration", required_argument, 0, OPT_BRAKE_DURATION                                 \
     }
 
 #define MPC_HELP                                                                                   \
     "  --strategy S       mpc: the least intrusive correction (a QP over the horizon,\n"           \
-    "                     docs/mpc.md) instead of the maneuver's correction\n"                     \
+    "                     docs/mpc.md); brake: differential braking of the outer\n"                \
+    "                     front wheel (docs/braking.md); instead of the maneuver's\n"              \
+    "                     correction\n"                                                            \
     "  --y-max Y          MPC: bound on |normalised yZMP| (default 0.9)\n"                         \
-    "  --mpc-rho R        MPC: weight of the steering rate (default 1)\n"
+    "  --mpc-rho R        MPC: weight of the steering rate (default 1)\n"                          \
+    "  --brake-force N    brake: force limit on the braked wheel, N (default 0: the\n"             \
+    "                     vehicle's 0.9 x static front wheel load)\n"                              \
+    "  --brake-tau S      brake: the actuator's build-up time constant (default 0.12)\n"           \
+    "  --brake-duration S brake: longest continuous request (default 3)\n"
 
-/* Returns 1 if handled, 0 if not an MPC option, 2 on error. */
-int cli_mpc_opt(const char *cmd, int o, int *use_mpc, zmp_mpc_config *mc);
+/* Returns 1 if handled, 0 if not a strategy option, 2 on error.  --strategy
+ * sets *alt to MPC or BRAKE; the brake options go into gc's brake fields. */
+int cli_mpc_opt(const char *cmd, int o, zmp_strategy *alt, zmp_mpc_config *mc,
+                zmp_guard_config *gc);
+/* 2 with a message if brake options were given without --strategy brake. */
+int cli_brake_check(const char *cmd, zmp_strategy alt, const zmp_guard_config *gc);
 /* The MPC's horizon in steps for a preview (or horizon) of T seconds. */
 int cli_mpc_horizon(const char *cmd, double T, zmp_mpc_config *mc);
 

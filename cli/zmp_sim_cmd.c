@@ -77,15 +77,27 @@ typedef struct sim_out {
     FILE *f;
     int every;
     long k;
+    int brake; /* strategy brake: the speed and the brake force too */
 } sim_out;
 
 static int sim_sink(void *ctx, const zmp_sim_sample *s)
 {
     sim_out *o = ctx;
-    if (o->f && o->k++ % o->every == 0)
-        fprintf(o->f, "%.6f,%.9g,%.9g,%.9g,%s\n", s->t, s->steer, s->yzmp_now, s->yzmp_preview,
-                cli_guard_state_name(s->state));
+    if (!o->f || o->k++ % o->every != 0)
+        return 0;
+    fprintf(o->f, "%.6f,%.9g,%.9g,%.9g,%s", s->t, s->steer, s->yzmp_now, s->yzmp_preview,
+            cli_guard_state_name(s->state));
+    if (o->brake)
+        fprintf(o->f, ",%.9g,%.9g", s->speed, s->brake_force);
+    fprintf(o->f, "\n");
     return 0;
+}
+
+static void sim_header(const sim_out *o)
+{
+    if (o->f)
+        fprintf(o->f, "t_s,steer_rad,yzmp_now,yzmp_preview,state%s\n",
+                o->brake ? ",speed_mps,brake_force_n" : "");
 }
 
 /* The library's one table of names; with --input only the steering
@@ -99,7 +111,7 @@ static int parse_strategy(const char *s, zmp_strategy *out)
     return 0;
 }
 
-static void sim_summary_print(FILE *sf, const zmp_sim_summary *s, int mpc)
+static void sim_summary_print(FILE *sf, const zmp_sim_summary *s, zmp_strategy strategy)
 {
     fprintf(sf, "peak |yZMP| %.4f at t = %.3f s (max %+.4f, min %+.4f); ", s->peak_now, s->t_peak,
             s->peak_pos, s->peak_neg);
@@ -113,9 +125,12 @@ static void sim_summary_print(FILE *sf, const zmp_sim_summary *s, int mpc)
         fprintf(sf, "no wheel lift\n");
     fprintf(sf, "steering against the driver's: RMS %.4f deg, peak %.4f deg, %.3f s overridden",
             s->dev_rms / CLI_DEG, s->dev_peak / CLI_DEG, s->t_override);
-    if (mpc)
+    if (strategy == ZMP_STRATEGY_MPC)
         fprintf(sf, "; MPC: %d QPs, %d fallbacks, at most %d iterations", s->mpc_solves,
                 s->mpc_fallbacks, s->mpc_iter_max);
+    if (strategy == ZMP_STRATEGY_BRAKE)
+        fprintf(sf, "; braking %.3f s, peak force %.0f N, speed lost %.3f m/s", s->t_brake,
+                s->brake_peak, s->speed_lost);
     fprintf(sf, "\n");
 }
 
@@ -163,7 +178,8 @@ static int series_search(const zmp_vehicle *v, const zmp_series_config *c, const
 }
 
 static int sim_series(const cli_scen_opts *so, const series_opts *io, double preview, double corr,
-                      double dt_opt, series_format fmt, int every, const zmp_mpc_config *mc)
+                      double dt_opt, series_format fmt, int every, const zmp_mpc_config *mc,
+                      const zmp_guard_config *brake)
 {
     zmp_series_config c;
     zmp_series_config_default(&c);
@@ -178,6 +194,12 @@ static int sim_series(const cli_scen_opts *so, const series_opts *io, double pre
     if (mc && io->strategy != ZMP_STRATEGY_NONE) {
         c.guard.strategy = ZMP_STRATEGY_MPC;
         c.mpc = mc;
+    } else if (brake && io->strategy != ZMP_STRATEGY_NONE) {
+        c.guard.strategy = ZMP_STRATEGY_BRAKE;
+        c.guard.warn = brake->warn / brake->threshold * c.guard.threshold; /* its hysteresis */
+        c.guard.brake_force_max = brake->brake_force_max;
+        c.guard.brake_tau = brake->brake_tau;
+        c.guard.brake_duration = brake->brake_duration;
     }
     zmp_vehicle v;
     if (cli_vehicle("sim", so->vehicle, &v))
@@ -199,15 +221,14 @@ static int sim_series(const cli_scen_opts *so, const series_opts *io, double pre
         return rc;
     }
     const int csv = fmt == FMT_CSV;
-    sim_out out = { csv ? stdout : NULL, every, 0 };
-    if (csv)
-        printf("t_s,steer_rad,yzmp_now,yzmp_preview,state\n");
+    sim_out out = { csv ? stdout : NULL, every, 0, c.guard.strategy == ZMP_STRATEGY_BRAKE };
+    sim_header(&out);
     zmp_sim_summary s;
     const int rc = zmp_simulate_series(&v, &c, in, n, sim_sink, &out, &s);
     free(in);
     if (rc)
         return cli_error("sim", "%s", zmp_strerror(rc));
-    sim_summary_print(csv ? stderr : stdout, &s, c.guard.strategy == ZMP_STRATEGY_MPC);
+    sim_summary_print(csv ? stderr : stdout, &s, c.guard.strategy);
     return 0;
 }
 
@@ -238,9 +259,12 @@ int cmd_sim(int argc, char **argv)
     int manoeuvre_opt = 0, series_opt = 0, dt_given = 0;
     const char *man = NULL, *format = "csv";
     double amp = NAN, freq = NAN, preview = 0.33, corr = 0.0;
-    int nocorr = 0, nosecond = 0, every = 1, use_mpc = 0, hold_driver = 0, o, r;
+    int nocorr = 0, nosecond = 0, every = 1, hold_driver = 0, o, r;
+    zmp_strategy alt = ZMP_STRATEGY_NONE; /* --strategy mpc or brake */
     zmp_mpc_config mc;
     zmp_mpc_config_default(&mc);
+    zmp_guard_config bc; /* the brake actuator */
+    zmp_guard_config_default(&bc);
     optind = 1;
     while ((o = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
         manoeuvre_opt |= o == OPT_SPEED || o == OPT_BANK || o == OPT_DURATION ||
@@ -248,7 +272,7 @@ int cmd_sim(int argc, char **argv)
         series_opt |= o == OPT_MAXPREV;
         dt_given |= o == OPT_DT;
         if ((r = cli_scen_opt("sim", o, &so)) == 2 ||
-            (!r && o != OPT_STRATEGY && (r = cli_mpc_opt("sim", o, &use_mpc, &mc)) == 2))
+            (!r && o != OPT_STRATEGY && (r = cli_mpc_opt("sim", o, &alt, &mc, &bc)) == 2))
             return 2;
         if (r)
             continue;
@@ -260,14 +284,14 @@ int cmd_sim(int argc, char **argv)
             hold_driver = !strcmp(optarg, "held");
             break;
         case OPT_STRATEGY:
-            if (!strcmp(optarg, "mpc")) {
-                use_mpc = 1;
+            if (!strcmp(optarg, "mpc") || !strcmp(optarg, "brake")) {
+                alt = !strcmp(optarg, "mpc") ? ZMP_STRATEGY_MPC : ZMP_STRATEGY_BRAKE;
                 break;
             }
             series_opt = 1;
             if (parse_strategy(optarg, &io.strategy))
-                return cli_usage_error("sim", "--strategy is mpc, or with --input none, return, "
-                                              "counter or counter-only");
+                return cli_usage_error("sim", "--strategy is mpc or brake, or with --input none, "
+                                              "return, counter or counter-only");
             break;
         case OPT_COUNTER_AMP:
             series_opt = 1;
@@ -309,6 +333,9 @@ int cmd_sim(int argc, char **argv)
         default: return cli_usage_error("sim", "bad option");
         }
     }
+    const int use_mpc = alt == ZMP_STRATEGY_MPC, use_brake = alt == ZMP_STRATEGY_BRAKE;
+    if (cli_brake_check("sim", alt, &bc))
+        return 2;
     if (io.path) {
         if (man || manoeuvre_opt)
             return cli_usage_error("sim", "--input takes its steering, speed and bank from "
@@ -336,7 +363,7 @@ int cmd_sim(int argc, char **argv)
         if (use_mpc && cli_mpc_horizon("sim", preview, &mc))
             return 2;
         return sim_series(&so, &io, preview, corr, dt_given ? so.dt : 0.0, (series_format)fmt,
-                          every, use_mpc ? &mc : NULL);
+                          every, use_mpc ? &mc : NULL, use_brake ? &bc : NULL);
     }
     if (series_opt)
         return cli_usage_error("sim", "--strategy, --counter-amplitude, --latch and "
@@ -392,19 +419,24 @@ int cmd_sim(int argc, char **argv)
     } else if (hold_driver) {
         return cli_usage_error("sim", "--mpc-driver needs --strategy mpc");
     }
+    if (use_brake && !nocorr) {
+        c.strategy = ZMP_STRATEGY_BRAKE;
+        c.brake_force_max = bc.brake_force_max;
+        c.brake_tau = bc.brake_tau;
+        c.brake_duration = bc.brake_duration;
+    }
     const int csv = !strcmp(format, "csv");
     if (!csv && strcmp(format, "summary"))
         return cli_usage_error("sim", "--format is csv or summary");
     zmp_vehicle v;
     if (cli_vehicle("sim", so.vehicle, &v))
         return 1;
-    sim_out out = { csv ? stdout : NULL, every, 0 };
-    if (csv)
-        printf("t_s,steer_rad,yzmp_now,yzmp_preview,state\n");
+    sim_out out = { csv ? stdout : NULL, every, 0, c.strategy == ZMP_STRATEGY_BRAKE };
+    sim_header(&out);
     zmp_sim_summary s;
     int rc = zmp_simulate(&v, &c, sim_sink, &out, &s);
     if (rc)
         return cli_error("sim", "%s", zmp_strerror(rc));
-    sim_summary_print(csv ? stderr : stdout, &s, c.strategy == ZMP_STRATEGY_MPC);
+    sim_summary_print(csv ? stderr : stdout, &s, c.strategy);
     return 0;
 }

@@ -48,7 +48,12 @@ static void sweep_help(FILE *f)
            "  --max-preview S    largest preview tried (default 1.5)\n" MPC_HELP
            "                     the cell's value is then the fewest MPC horizon steps\n"
            "                     (0.02 s each, up to 0.8 s) that keep the peak below 0.98,\n"
-           "                     in s; the maneuver column reads e.g. 1:mpc\n" COMMON_HELP "\n"
+           "                     in s; the maneuver column reads e.g. 1:mpc.  With\n"
+           "                     --strategy brake the cell's value is the smallest preview\n"
+           "                     for braking (a linear scan of full simulations at the\n"
+           "                     falling speed), the maneuver column reads 1:brake and a\n"
+           "                     last column speed_lost_mps gives U0 - U(t_end) at it\n" COMMON_HELP
+           "\n"
            "examples:\n"
            "  zmp sweep --vehicle vehicles/gmc2500-1989.ini --maneuver 1 --amplitude -8.5 \\\n"
            "            --frequency 0.55\n"
@@ -63,7 +68,9 @@ typedef struct sweep_job {
     const zmp_vehicle *v;
     const cli_scen_opts *so;
     zmp_search_config sc;
-    const zmp_mpc_config *mpc; /* --strategy mpc: the MPC horizon search */
+    const zmp_mpc_config *mpc;     /* --strategy mpc: the MPC horizon search */
+    const zmp_guard_config *brake; /* --strategy brake: its actuator */
+    double *lost;                  /* brake: speed lost at the minimum preview */
     const cli_list *amps, *freqs, *speeds;
     zmp_search_result *res;
     int *err;
@@ -100,6 +107,21 @@ static void *sweep_worker(void *arg)
             p.amplitude = j->amps->v[ai] * CLI_DEG;
             p.frequency = j->freqs->v[fi];
             rc = zmp_search_mpc_cell(j->v, &s, &p, j->mpc, j->sc.accept, &j->res[i]);
+        } else if (rc == ZMP_OK && j->brake) {
+            zmp_sim_config c;
+            zmp_sim_config_default(&c);
+            c.scn = s;
+            zmp_profile_default(&c.driver, j->sc.profile);
+            c.driver.amplitude = j->amps->v[ai] * CLI_DEG;
+            c.driver.frequency = j->freqs->v[fi];
+            c.threshold = j->sc.threshold;
+            c.correction_duration = j->sc.correction_duration;
+            c.brake_force_max = j->brake->brake_force_max;
+            c.brake_tau = j->brake->brake_tau;
+            c.brake_duration = j->brake->brake_duration;
+            zmp_sim_summary at;
+            rc = zmp_search_brake_cell(j->v, &c, &j->sc, &j->res[i], &at);
+            j->lost[i] = at.speed_lost;
         } else if (rc == ZMP_OK) {
             rc = zmp_search_cell(ctx, j->amps->v[ai] * CLI_DEG, j->freqs->v[fi], &j->res[i]);
         }
@@ -118,14 +140,16 @@ static double now_s(void)
 }
 
 /* The cells in order, CSV or JSON; 1 if any cell failed (named on stderr). */
-static int sweep_write(const sweep_job *j, const char *man, int use_mpc, double bank_deg, int json)
+static int sweep_write(const sweep_job *j, const char *man, double bank_deg, int json)
 {
     int failed = 0;
+    const char *tag = j->mpc ? ":mpc" : j->brake ? ":brake" : "";
     if (json)
         printf("[\n");
     else
         printf("maneuver,speed_mps,bank_deg,amplitude_deg,frequency_hz,min_preview_s,status,"
-               "peak_uncorrected,peak_at_min_preview\n");
+               "peak_uncorrected,peak_at_min_preview%s\n",
+               j->brake ? ",speed_lost_mps" : "");
     for (long i = 0; i < j->total; i++) {
         const long per_speed = (long)j->amps->n * j->freqs->n;
         const double U = j->speeds->v[i / per_speed];
@@ -141,7 +165,7 @@ static int sweep_write(const sweep_job *j, const char *man, int use_mpc, double 
         if (json) {
             printf("  {\"maneuver\": \"%s%s\", \"speed_mps\": %.10g, \"bank_deg\": %.10g, "
                    "\"amplitude_deg\": %.10g, \"frequency_hz\": %.10g, ",
-                   man, use_mpc ? ":mpc" : "", U, bank_deg, A, F);
+                   man, tag, U, bank_deg, A, F);
             if (found)
                 printf("\"min_preview_s\": %.2f, ", res->min_preview);
             else
@@ -149,17 +173,24 @@ static int sweep_write(const sweep_job *j, const char *man, int use_mpc, double 
             printf("\"status\": \"%s\", \"peak_uncorrected\": %.6f, ",
                    cli_search_status_name(res->status), res->peak_uncorrected);
             if (found)
-                printf("\"peak_at_min_preview\": %.6f}", res->peak_at_min_preview);
+                printf("\"peak_at_min_preview\": %.6f", res->peak_at_min_preview);
             else
-                printf("\"peak_at_min_preview\": null}");
+                printf("\"peak_at_min_preview\": null");
+            if (j->brake && found)
+                printf(", \"speed_lost_mps\": %.6f", j->lost[i]);
+            else if (j->brake)
+                printf(", \"speed_lost_mps\": null");
+            printf("}");
             printf("%s\n", i + 1 < j->total ? "," : "");
         } else {
-            printf("%s%s,%.10g,%.10g,%.10g,%.10g,", man, use_mpc ? ":mpc" : "", U, bank_deg, A, F);
+            printf("%s%s,%.10g,%.10g,%.10g,%.10g,", man, tag, U, bank_deg, A, F);
             if (found)
                 printf("%.2f", res->min_preview);
             printf(",%s,%.6f,", cli_search_status_name(res->status), res->peak_uncorrected);
             if (found)
                 printf("%.6f", res->peak_at_min_preview);
+            if (j->brake)
+                printf(found ? ",%.6f" : ",", j->lost[i]);
             printf("\n");
         }
     }
@@ -186,12 +217,15 @@ int cmd_sweep(int argc, char **argv)
     cli_scen_defaults(&so);
     const char *man = NULL, *format = "csv", *amp_s = NULL, *freq_s = NULL, *speed_s = NULL;
     const long cores = sysconf(_SC_NPROCESSORS_ONLN);
-    int jobs = cores < 1 ? 1 : cores > SWEEP_MAX_JOBS ? SWEEP_MAX_JOBS : (int)cores, use_mpc = 0;
+    int jobs = cores < 1 ? 1 : cores > SWEEP_MAX_JOBS ? SWEEP_MAX_JOBS : (int)cores;
+    zmp_strategy alt = ZMP_STRATEGY_NONE; /* --strategy mpc or brake */
     int o, r;
     zmp_search_config sc;
     zmp_search_config_default(&sc);
     zmp_mpc_config mc;
     zmp_mpc_config_default(&mc);
+    zmp_guard_config bc; /* the brake actuator */
+    zmp_guard_config_default(&bc);
     optind = 1;
     while ((o = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
         if (o == OPT_SPEED) {
@@ -199,7 +233,7 @@ int cmd_sweep(int argc, char **argv)
             continue;
         }
         if ((r = cli_scen_opt("sweep", o, &so)) == 2 ||
-            (!r && (r = cli_mpc_opt("sweep", o, &use_mpc, &mc)) == 2))
+            (!r && (r = cli_mpc_opt("sweep", o, &alt, &mc, &bc)) == 2))
             return 2;
         if (r)
             continue;
@@ -230,8 +264,9 @@ int cmd_sweep(int argc, char **argv)
         default: return cli_usage_error("sweep", "bad option");
         }
     }
-    if (cli_search_maneuver("sweep", man, &sc))
+    if (cli_search_maneuver("sweep", man, &sc) || cli_brake_check("sweep", alt, &bc))
         return 2;
+    const int use_mpc = alt == ZMP_STRATEGY_MPC;
     if (!freq_s)
         freq_s = cli_default_frequency(&sc);
     if (!amp_s || !freq_s)
@@ -270,15 +305,18 @@ int cmd_sweep(int argc, char **argv)
     j.so = &so;
     j.sc = sc;
     j.mpc = use_mpc ? &mc : NULL;
+    j.brake = alt == ZMP_STRATEGY_BRAKE ? &bc : NULL;
     j.amps = &amps;
     j.freqs = &freqs;
     j.speeds = &speeds;
     j.total = (long)amps.n * freqs.n * speeds.n;
     j.res = calloc((size_t)j.total, sizeof *j.res);
     j.err = calloc((size_t)j.total, sizeof *j.err);
-    if (!j.res || !j.err) {
+    j.lost = calloc((size_t)j.total, sizeof *j.lost);
+    if (!j.res || !j.err || !j.lost) {
         free(j.res);
         free(j.err);
+        free(j.lost);
         return cli_error("sweep", "out of memory");
     }
     atomic_init(&j.next, 0);
@@ -310,10 +348,11 @@ int cmd_sweep(int argc, char **argv)
     if (tty)
         fprintf(stderr, "\r%*s\r", 70, "");
 
-    const int failed = sweep_write(&j, man, use_mpc, so.bank_deg, json);
+    const int failed = sweep_write(&j, man, so.bank_deg, json);
     fprintf(stderr, "zmp sweep: %ld cells in %.3f s on %d threads (%.0f cells/s)\n", j.total, wall,
             started ? started : 1, j.total / wall);
     free(j.res);
     free(j.err);
+    free(j.lost);
     return failed;
 }

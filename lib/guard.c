@@ -56,9 +56,13 @@ void zmp_paper_guard(zmp_strategy strategy, double threshold, double amplitude, 
                      double rest, zmp_guard_config *gc)
 {
     zmp_guard_config_default(gc);
+    /* The brake holds until |previewed| falls below warn: the default
+     * guard's hysteresis (zmpd's), scaled to the threshold.  At warn =
+     * threshold it would only hover at the threshold (docs/braking.md). */
+    const double hold = gc->warn / gc->threshold;
     gc->strategy = strategy;
     gc->threshold = threshold;
-    gc->warn = threshold;
+    gc->warn = strategy == ZMP_STRATEGY_BRAKE ? hold * threshold : threshold;
     gc->duration = correction;
     gc->counter_amplitude = fabs(amplitude);
     gc->rest = rest;

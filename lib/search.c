@@ -341,6 +341,52 @@ static int stop_at(void *ctx, const zmp_sim_sample *smp)
     return fabs(smp->yzmp_now) >= *(const double *)ctx ? STOPPED : 0;
 }
 
+/* The paper's upward scan by full simulations, shared by the strategies
+ * whose runs the reduced search cannot replay: the uncorrected run first,
+ * then candidates i = first..last of the strategy's parameter (MPC: mc's
+ * horizon steps; otherwise c's preview, i * step) until one keeps the peak
+ * below accept.  *at_min (may be NULL) gets that run's summary. */
+static int scan_simulations(const zmp_vehicle *v, zmp_sim_config *c, zmp_strategy strategy,
+                            zmp_mpc_config *mc, int first, int last, double step, double accept,
+                            zmp_search_result *out, zmp_sim_summary *at_min)
+{
+    c->strategy = ZMP_STRATEGY_NONE;
+    zmp_sim_summary sm;
+    int rc = zmp_simulate(v, c, NULL, NULL, &sm);
+    if (rc != ZMP_OK)
+        return rc;
+    zmp_search_result r = { ZMP_SEARCH_NOT_PREVENTABLE, -1.0, sm.peak_now, -1.0, 0 };
+    memset(&sm, 0, sizeof sm);
+    if (r.peak_uncorrected < 1.0) {
+        r.status = ZMP_SEARCH_NO_ROLLOVER;
+        first = last + 1;
+    }
+    c->strategy = strategy;
+    double acc = accept;
+    for (int i = first; i <= last; i++) {
+        if (mc)
+            mc->horizon = i;
+        else
+            c->preview = i * step;
+        r.simulations++;
+        rc = zmp_simulate(v, c, stop_at, &acc, &sm);
+        if (rc != ZMP_OK && rc != STOPPED)
+            return rc;
+        if (rc == ZMP_OK && sm.peak_now < accept) {
+            r.status = ZMP_SEARCH_FOUND;
+            r.min_preview = i * step;
+            r.peak_at_min_preview = sm.peak_now;
+            break;
+        }
+    }
+    if (r.status != ZMP_SEARCH_FOUND)
+        memset(&sm, 0, sizeof sm);
+    *out = r;
+    if (at_min)
+        *at_min = sm;
+    return ZMP_OK;
+}
+
 int zmp_search_mpc_cell(const zmp_vehicle *v, const zmp_scenario *s, const zmp_profile *driver,
                         const zmp_mpc_config *base, double accept, zmp_search_result *out)
 {
@@ -350,34 +396,23 @@ int zmp_search_mpc_cell(const zmp_vehicle *v, const zmp_scenario *s, const zmp_p
     zmp_sim_config_default(&c);
     c.scn = *s;
     c.driver = *driver;
-    c.strategy = ZMP_STRATEGY_NONE;
-    zmp_sim_summary sm;
-    int rc = zmp_simulate(v, &c, NULL, NULL, &sm);
-    if (rc != ZMP_OK)
-        return rc;
-    zmp_search_result r = { ZMP_SEARCH_NOT_PREVENTABLE, -1.0, sm.peak_now, -1.0, 0 };
-    if (sm.peak_now < 1.0) {
-        r.status = ZMP_SEARCH_NO_ROLLOVER;
-        *out = r;
-        return ZMP_OK;
-    }
     zmp_mpc_config mc = *base;
-    c.strategy = ZMP_STRATEGY_MPC;
     c.mpc = &mc;
-    double acc = accept;
-    for (int h = 1; h <= ZMP_MPC_N; h++) {
-        mc.horizon = h;
-        r.simulations++;
-        rc = zmp_simulate(v, &c, stop_at, &acc, &sm);
-        if (rc != ZMP_OK && rc != STOPPED)
-            return rc;
-        if (rc == ZMP_OK && sm.peak_now < accept) {
-            r.status = ZMP_SEARCH_FOUND;
-            r.min_preview = h * mc.dt;
-            r.peak_at_min_preview = sm.peak_now;
-            break;
-        }
-    }
-    *out = r;
-    return ZMP_OK;
+    return scan_simulations(v, &c, ZMP_STRATEGY_MPC, &mc, 1, ZMP_MPC_N, mc.dt, accept, out, NULL);
+}
+
+int zmp_search_brake_cell(const zmp_vehicle *v, const zmp_sim_config *base,
+                          const zmp_search_config *sc, zmp_search_result *out,
+                          zmp_sim_summary *at_min)
+{
+    if (!v || !base || !sc || !out || !(sc->accept > 0.0) || !(sc->preview_step > 0.0) ||
+        !(sc->preview_max >= 0.0) || !isfinite(sc->preview_max))
+        return ZMP_E_INVAL;
+    const double n = floor(sc->preview_max / sc->preview_step + 0.5);
+    if (n >= ZMP_SIM_MAX_PREVIEWS)
+        return ZMP_E_TOO_LONG;
+    zmp_sim_config c = *base;
+    c.mpc = NULL;
+    return scan_simulations(v, &c, ZMP_STRATEGY_BRAKE, NULL, 0, (int)n, sc->preview_step,
+                            sc->accept, out, at_min);
 }

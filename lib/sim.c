@@ -27,6 +27,11 @@ void zmp_sim_config_default(zmp_sim_config *c)
     c->correction_duration = 0.0;
     c->mpc = NULL;
     c->mpc_hold_driver = 0;
+    zmp_guard_config gc;
+    zmp_guard_config_default(&gc);
+    c->brake_force_max = gc.brake_force_max;
+    c->brake_tau = gc.brake_tau;
+    c->brake_duration = gc.brake_duration;
 }
 
 double zmp_correction_duration(const zmp_profile *p, double configured)
@@ -125,6 +130,12 @@ static int run(zmp_stepper *st, const source *src, long n, double dt, const doub
     int rc = zmp_guard_init(&g, gc);
     if (rc != ZMP_OK)
         return rc;
+    /* Braking: the yaw moment through the moment model's columns, the
+     * deceleration through the speed (docs/braking.md) */
+    const int braking = gc->strategy == ZMP_STRATEGY_BRAKE;
+    if (braking && (rc = zmp_stepper_add_yaw_moment(st)) != ZMP_OK)
+        return rc;
+    double lost = 0.0;
     sim_mpc smpc, *sm = NULL;
     if (gc->strategy == ZMP_STRATEGY_MPC) {
         sm = &smpc;
@@ -134,24 +145,32 @@ static int run(zmp_stepper *st, const source *src, long n, double dt, const doub
     }
     double x[ZMP_NX_MAX], xn[ZMP_NX_MAX];
     memcpy(x, x0, sizeof x);
-    zmp_sim_summary s = { 0, -1e300, 1e300, 0, -1, -1, 0, 0, 0, 0, 0, 0, 0 };
+    zmp_sim_summary s = { 0, -1e300, 1e300, 0, -1, -1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0 };
     double dev2 = 0.0, held = 0.0;
     int stop = 0;
     for (long k = 0; k < n && !stop; k++) {
         const double t = (double)k * dt;
         const zmp_input in = input_at(src, k, t);
-        if (!isfinite(in.steer) || !isfinite(in.bank) ||
-            zmp_stepper_set_speed(st, in.speed) != ZMP_OK) {
+        /* a brake that would stop the vehicle holds it at the model's floor */
+        const double U = lost > 0.0 ? fmax(in.speed - lost, ZMP_SPEED_MIN) : in.speed;
+        if (!isfinite(in.steer) || !isfinite(in.bank) || !isfinite(in.speed) ||
+            zmp_stepper_set_speed(st, U) != ZMP_OK) {
             rc = ZMP_E_INVAL;
             break;
         }
         const double steer = zmp_guard_command(&g, t, in.steer);
         const double u[ZMP_NU] = { steer, in.bank };
+        zmp_brake_request br = { 0.0, 0, 0.0, 0.0 };
+        if (braking && (rc = zmp_guard_brake(&g, &st->vehicle, t, &br)) != ZMP_OK)
+            break;
         double yn, yp;
-        zmp_stepper_yzmp(st, x, u, &yn, &yp);
+        if (braking)
+            zmp_stepper_yzmp_mz(st, x, u, br.mz, &yn, &yp);
+        else
+            zmp_stepper_yzmp(st, x, u, &yn, &yp);
         double xr[ZMP_NR_MAX] = { 0 };
         if (sm) {
-            if ((rc = mpc_follow(sm, in.speed)) != ZMP_OK)
+            if ((rc = mpc_follow(sm, U)) != ZMP_OK)
                 break;
             for (int i = 0; i < sm->nr; i++)
                 xr[i] = x[sm->idx[i]];
@@ -182,18 +201,26 @@ static int run(zmp_stepper *st, const source *src, long n, double dt, const doub
         if (s.t_lift < 0.0 && fabs(yn) >= 1.0)
             s.t_lift = t;
         s.samples++;
+        s.brake_peak = fmax(s.brake_peak, br.force);
+        if (br.force > 0.0)
+            s.t_brake += dt;
         if (sink) {
-            const zmp_sim_sample smp = { t, steer, yn, yp, go.state, go.active, x };
+            const zmp_sim_sample smp = { t, steer, yn, yp, go.state, go.active, x, U, br.force };
             stop = sink(ctx, &smp);
         }
-        zmp_stepper_step(st, x, u, xn);
+        if (braking)
+            zmp_stepper_step_mz(st, x, u, br.mz, xn);
+        else
+            zmp_stepper_step(st, x, u, xn);
         memcpy(x, xn, sizeof x);
+        lost += br.ax * dt; /* U(t) = U0 - integral of a_x */
     }
     if (sm)
         zmp_mpc_release(&sm->mpc);
     if (rc != ZMP_OK)
         return rc; /* summary untouched */
     s.t_trigger = g.t_trigger;
+    s.speed_lost = lost;
     s.dev_rms = s.samples ? sqrt(dev2 / s.samples) : 0.0;
     if (out)
         *out = s;
@@ -225,6 +252,9 @@ int zmp_simulate(const zmp_vehicle *v, const zmp_sim_config *c, zmp_sim_sink sin
     const double corr = zmp_correction_duration(&c->driver, c->correction_duration);
     zmp_guard_config gc;
     zmp_paper_guard(c->strategy, c->threshold, c->driver.amplitude, corr, trim, &gc);
+    gc.brake_force_max = c->brake_force_max;
+    gc.brake_tau = c->brake_tau;
+    gc.brake_duration = c->brake_duration;
 
     const double T_run = zmp_run_duration(&c->scn, &c->driver, corr);
     const double steps = floor(T_run / c->scn.dt + 0.5);

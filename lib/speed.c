@@ -22,6 +22,21 @@ static int build_node(const zmp_stepper *s, double U, zmp_speed_node *n)
         (rc = zmp_preview_rows(&m, s->preview, ZMP_BP_EXACT, &n->prev)) != ZMP_OK)
         return rc;
     n->u = U;
+    if (!s->yaw_moment)
+        return ZMP_OK;
+    /* the moment model's input 1 is M_z: its columns beside the bank's */
+    zmp_model mm;
+    double ad[ZMP_NX_MAX][ZMP_NX_MAX], bd[ZMP_NX_MAX][ZMP_NU];
+    zmp_rows now, prev;
+    if ((rc = zmp_model_yaw_moment(&s->vehicle, &m, &mm)) != ZMP_OK ||
+        (rc = zmp_discretize(&mm, s->dt, ad, bd)) != ZMP_OK ||
+        (rc = zmp_preview_rows(&mm, 0.0, ZMP_BP_EXACT, &now)) != ZMP_OK ||
+        (rc = zmp_preview_rows(&mm, s->preview, ZMP_BP_EXACT, &prev)) != ZMP_OK)
+        return rc;
+    for (int i = 0; i < ZMP_NX_MAX; i++)
+        n->bd_mz[i] = bd[i][ZMP_U_BANK];
+    n->ku_mz_now = now.ku[ZMP_U_BANK];
+    n->ku_mz_prev = prev.ku[ZMP_U_BANK];
     return ZMP_OK;
 }
 
@@ -101,6 +116,10 @@ static void blend(const zmp_speed_node *a, const zmp_speed_node *b, double w, zm
         out->now.ku[j] = wa * a->now.ku[j] + w * b->now.ku[j];
         out->prev.ku[j] = wa * a->prev.ku[j] + w * b->prev.ku[j];
     }
+    for (int i = 0; i < ZMP_NX_MAX; i++)
+        out->bd_mz[i] = wa * a->bd_mz[i] + w * b->bd_mz[i];
+    out->ku_mz_now = wa * a->ku_mz_now + w * b->ku_mz_now;
+    out->ku_mz_prev = wa * a->ku_mz_prev + w * b->ku_mz_prev;
     out->now.nx = out->prev.nx = a->now.nx;
     out->now.h_bank = a->now.h_bank;
     out->prev.h_bank = a->prev.h_bank;
@@ -152,4 +171,48 @@ void zmp_stepper_step(const zmp_stepper *s, const double *x, const double u[ZMP_
             a += s->cur.ad[i][j] * x[j];
         xn[i] = a;
     }
+}
+
+int zmp_stepper_add_yaw_moment(zmp_stepper *s)
+{
+    if (!s || !(s->nx > 0))
+        return ZMP_E_INVAL;
+    if (s->yaw_moment)
+        return ZMP_OK;
+    zmp_stepper t = *s;
+    t.yaw_moment = 1;
+    for (int i = 0; i < ZMP_SPEED_CACHE; i++) {
+        if (t.k[i] == LONG_MIN)
+            continue;
+        const int rc = build_node(&t, t.base + (double)t.k[i] * t.step, &t.node[i]);
+        if (rc != ZMP_OK)
+            return rc;
+        t.builds++;
+    }
+    const double U = t.speed;
+    t.speed = NAN; /* the model in use again, from the rebuilt nodes */
+    const int rc = zmp_stepper_set_speed(&t, U);
+    if (rc != ZMP_OK)
+        return rc;
+    *s = t;
+    return ZMP_OK;
+}
+
+void zmp_stepper_yzmp_mz(const zmp_stepper *s, const double *x, const double u[ZMP_NU], double mz,
+                         double *now, double *preview)
+{
+    const double inv_ht = 1.0 / s->half_track;
+    zmp_stepper_yzmp(s, x, u, now, preview);
+    if (now)
+        *now += s->cur.ku_mz_now * mz * inv_ht;
+    if (preview)
+        *preview += s->cur.ku_mz_prev * mz * inv_ht;
+}
+
+void zmp_stepper_step_mz(const zmp_stepper *s, const double *x, const double u[ZMP_NU], double mz,
+                         double *xn)
+{
+    zmp_stepper_step(s, x, u, xn);
+    for (int i = 0; i < s->nx; i++)
+        xn[i] += s->cur.bd_mz[i] * mz;
 }

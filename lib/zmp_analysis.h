@@ -449,6 +449,10 @@ typedef struct zmp_speed_node {
     double u; /* speed, m/s */
     double ad[ZMP_NX_MAX][ZMP_NX_MAX], bd[ZMP_NX_MAX][ZMP_NU];
     zmp_rows now, prev; /* T = 0 and T = preview */
+    /* With the yaw moment (zmp_stepper_add_yaw_moment): its ZOH column and
+     * its weights in the current and previewed rows (zmp_model_yaw_moment) */
+    double bd_mz[ZMP_NX_MAX];
+    double ku_mz_now, ku_mz_prev;
 } zmp_speed_node;
 
 typedef struct zmp_stepper {
@@ -461,6 +465,7 @@ typedef struct zmp_stepper {
     double speed;                         /* current speed */
     zmp_speed_node cur;                   /* the model in use at that speed */
     int builds;                           /* exact nodes built so far */
+    int yaw_moment;                       /* 1: nodes carry the yaw moment's columns */
 } zmp_stepper;
 
 /* The exact model at speed U0 for period dt and the preview horizon.
@@ -475,6 +480,20 @@ void zmp_stepper_yzmp(const zmp_stepper *s, const double *x, const double u[ZMP_
                       double *preview);
 /* x+ = Ad x + Bd u over one period at the current speed (xn may not alias x). */
 void zmp_stepper_step(const zmp_stepper *s, const double *x, const double u[ZMP_NU], double *xn);
+/* Braking (docs/braking.md): the yaw moment of differential braking as a
+ * third input, added by superposition (the moment model shares A and the
+ * steering column).  Every node built from now on also carries the moment's
+ * columns (one more ZOH and two more preview rows per node); the nodes
+ * cached so far are rebuilt.  The speed itself falls through
+ * zmp_stepper_set_speed.  Without it the stepper is what it always was. */
+int zmp_stepper_add_yaw_moment(zmp_stepper *s);
+/* zmp_stepper_yzmp and zmp_stepper_step with the yaw moment mz (N m, sign
+ * of a positive r) held over the period as well; need
+ * zmp_stepper_add_yaw_moment. */
+void zmp_stepper_yzmp_mz(const zmp_stepper *s, const double *x, const double u[ZMP_NU], double mz,
+                         double *now, double *preview);
+void zmp_stepper_step_mz(const zmp_stepper *s, const double *x, const double u[ZMP_NU], double mz,
+                         double *xn);
 
 /* ---- simulation --------------------------------------------------------- */
 #ifndef ZMP_SIM_MAX_SAMPLES
@@ -504,7 +523,9 @@ typedef struct zmp_sim_sample {
     double t, steer, yzmp_now, yzmp_preview; /* normalised yZMP */
     zmp_guard_state state;
     int active;
-    const double *x; /* full state, nx values */
+    const double *x;    /* full state, nx values */
+    double speed;       /* m/s, the model's speed at t (falls while braking) */
+    double brake_force; /* N, the brake request in effect (strategy brake) */
 } zmp_sim_sample;
 
 typedef int (*zmp_sim_sink)(void *ctx, const zmp_sim_sample *s);
@@ -523,6 +544,9 @@ typedef struct zmp_sim_config {
      * take-over as the MPC's target, as zmpd must (its STEERING input is the
      * MPC's own angle while it overrides); 0 uses the live profile. */
     int mpc_hold_driver;
+    /* STRATEGY_BRAKE: the actuator, as in zmp_guard_config (defaults from
+     * zmp_guard_config_default) */
+    double brake_force_max, brake_tau, brake_duration;
 } zmp_sim_config;
 
 typedef struct zmp_sim_summary {
@@ -539,6 +563,11 @@ typedef struct zmp_sim_summary {
     int mpc_solves;    /* QPs solved (STRATEGY_MPC) */
     int mpc_fallbacks; /* decisions that fell back (infeasible, no convergence) */
     int mpc_iter_max;  /* most ADMM iterations of one solve */
+    /* STRATEGY_BRAKE (0 otherwise): */
+    double speed_lost; /* m/s lost to braking by the end of the run: U0 - U(t_end)
+                          on a profile run, below the series' own speeds on one */
+    double brake_peak; /* largest brake force, N */
+    double t_brake;    /* time with a brake request in effect, s */
 } zmp_sim_summary;
 
 void zmp_scenario_default(zmp_scenario *s);
@@ -642,6 +671,16 @@ int zmp_search_cell_profile(zmp_search_ctx *ctx, const zmp_profile *driver, zmp_
  * level; the scan is upward like the paper's. */
 int zmp_search_mpc_cell(const zmp_vehicle *v, const zmp_scenario *s, const zmp_profile *driver,
                         const zmp_mpc_config *base, double accept, zmp_search_result *out);
+/* The paper's question asked of braking: the smallest preview (0, step, ...
+ * max of sc) for which strategy brake, with the actuator, scenario, driver
+ * and threshold of base, keeps the peak |current yZMP| below sc->accept.
+ * Full simulations (zmp_simulate: the speed falls with the deceleration),
+ * a failing one stopped at the acceptance level; the scan is upward.
+ * *at_min (may be NULL) gets the summary of the run at the minimum preview
+ * (its speed_lost), zeroed unless FOUND. */
+int zmp_search_brake_cell(const zmp_vehicle *v, const zmp_sim_config *base,
+                          const zmp_search_config *sc, zmp_search_result *out,
+                          zmp_sim_summary *at_min);
 /* Peak |normalised current yZMP| of the corrected run at each preview on
  * the lattice (Fig. 5); n_out previews from 0. */
 int zmp_search_peaks(zmp_search_ctx *ctx, double amplitude, double frequency, double *peaks,

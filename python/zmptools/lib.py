@@ -130,21 +130,23 @@ class Scenario(ctypes.Structure):
 class SimSample(ctypes.Structure):
     _fields_ = [("t", _D), ("steer", _D), ("yzmp_now", _D),
                 ("yzmp_preview", _D), ("state", _I), ("active", _I),
-                ("x", ctypes.POINTER(_D))]
+                ("x", ctypes.POINTER(_D)), ("speed", _D), ("brake_force", _D)]
 
 
 class SimConfig(ctypes.Structure):
     _fields_ = [("scn", Scenario), ("driver", Profile), ("strategy", _I),
                 ("preview", _D), ("threshold", _D),
                 ("correction_duration", _D), ("mpc", ctypes.POINTER(MpcConfig)),
-                ("mpc_hold_driver", _I)]
+                ("mpc_hold_driver", _I), ("brake_force_max", _D), ("brake_tau", _D),
+                ("brake_duration", _D)]
 
 
 class SimSummary(ctypes.Structure):
     _fields_ = [("peak_now", _D), ("peak_pos", _D), ("peak_neg", _D),
                 ("t_peak", _D), ("t_trigger", _D), ("t_lift", _D),
                 ("samples", _I), ("dev_rms", _D), ("dev_peak", _D), ("t_override", _D),
-                ("mpc_solves", _I), ("mpc_fallbacks", _I), ("mpc_iter_max", _I)]
+                ("mpc_solves", _I), ("mpc_fallbacks", _I), ("mpc_iter_max", _I),
+                ("speed_lost", _D), ("brake_peak", _D), ("t_brake", _D)]
 
 
 class SearchConfig(ctypes.Structure):
@@ -507,7 +509,8 @@ def _sample_sink(kind: int):
         s = sp.contents
         out.append({"t": s.t, "steer": s.steer, "yzmp_now": s.yzmp_now,
                     "yzmp_preview": s.yzmp_preview, "state": s.state,
-                    "active": s.active, "x": s.x[:nx]})
+                    "active": s.active, "x": s.x[:nx], "speed": s.speed,
+                    "brake_force": s.brake_force})
         return 0
 
     return out, SIM_SINK(sink)

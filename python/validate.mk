@@ -1,5 +1,5 @@
 # make validate: libzmp's linear roll model against CommonRoad's multibody
-# model (python/zmptools/validate.py, docs/validation.md): the lift-time and
+# model (python/zmptools/validate/, docs/validation.md): the lift-time and
 # minimum-preview table for the VW Vanagon, about 10 s.
 # make paper-validate: the same table, the Fig. 8(a)/(b)-style contours of
 # minimum preview over amplitude x frequency for both models and a Fig. 6-style

@@ -478,7 +478,10 @@ def sim_config(speed: float = 26.8, bank: float = math.radians(8.0),
                strategy: int = STRATEGY_NONE, preview: float = 0.33,
                duration: float = 0.0, threshold: float = 1.0,
                correction_duration: float = 0.0,
-               kind: int = MODEL_ROLL, initial: int = INITIAL_ZERO) -> SimConfig:
+               kind: int = MODEL_ROLL, initial: int = INITIAL_ZERO,
+               mpc: MpcConfig | None = None) -> SimConfig:
+    """zmp_sim_config_default with these fields set; mpc: the MPC's settings
+    for STRATEGY_MPC (the config keeps a pointer to them)."""
     c = SimConfig()
     lib().zmp_sim_config_default(ctypes.byref(c))
     c.scn.kind, c.scn.speed, c.scn.bank, c.scn.dt = kind, speed, bank, dt
@@ -487,6 +490,8 @@ def sim_config(speed: float = 26.8, bank: float = math.radians(8.0),
         c.driver = profile
     c.strategy, c.preview, c.threshold = strategy, preview, threshold
     c.correction_duration = correction_duration
+    if mpc is not None:
+        c.mpc = ctypes.pointer(mpc)
     return c
 
 

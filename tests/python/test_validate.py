@@ -9,7 +9,14 @@ import pytest
 
 pytest.importorskip("vehiclemodels")
 
-from zmptools import bridge, lib as z, mb, validate  # noqa: E402
+from zmptools import bridge, lib as z, mb  # noqa: E402
+from zmptools.validate import settings  # noqa: E402
+from zmptools.validate.defaults import defaults_grid  # noqa: E402
+from zmptools.validate.linear import LinearSearch  # noqa: E402
+from zmptools.validate.maneuver import Maneuver  # noqa: E402
+from zmptools.validate.mb_search import mb_min_preview  # noqa: E402
+from zmptools.validate.multibody import MbRunner  # noqa: E402
+from zmptools.validate.table import compare  # noqa: E402
 
 from conftest import ROOT  # noqa: E402
 
@@ -17,12 +24,12 @@ VANAGON = ROOT / "vehicles" / "vw-vanagon.ini"
 
 # Manoeuvres on which both models lift a wheel (bank 0, 26.8 m/s).
 LIFT_SET = [
-    validate.Maneuver("evasive", 2.0, 0.6),
-    validate.Maneuver("evasive", 3.0, 0.3),
-    validate.Maneuver("evasive", 3.0, 1.2),
-    validate.Maneuver("evasive", 4.0, 0.6),
-    validate.Maneuver("fishhook", 3.0, 0.7),
-    validate.Maneuver("sine-dwell", 3.0, 0.7),
+    Maneuver("evasive", 2.0, 0.6),
+    Maneuver("evasive", 3.0, 0.3),
+    Maneuver("evasive", 3.0, 1.2),
+    Maneuver("evasive", 4.0, 0.6),
+    Maneuver("fishhook", 3.0, 0.7),
+    Maneuver("sine-dwell", 3.0, 0.7),
 ]
 # Multibody lift time minus linear lift time: measured +0.004 .. +0.146 s.
 LIFT_LAG_MAX = 0.20
@@ -35,7 +42,7 @@ def vehicle():
 
 @pytest.fixture(scope="module")
 def runner(vehicle):
-    return validate.MbRunner(vehicle)
+    return MbRunner(vehicle)
 
 
 def test_vehicle_file_is_the_bridge_output():
@@ -71,13 +78,13 @@ def test_state_map_and_steady_turn_agree(runner, vehicle):
     stiffness give the multibody yaw rate and roll angle to within 5 %."""
     steer = math.radians(1.0)
     prof = z.make_profile(z.PROFILE_EVASIVE, steer, 0.5)
-    cfg = z.sim_config(speed=validate.SPEED, bank=0.0, dt=validate.DT, profile=prof,
+    cfg = z.sim_config(speed=settings.SPEED, bank=0.0, dt=settings.DT, profile=prof,
                        strategy=z.STRATEGY_NONE, duration=4.0)
     samples, _ = z.simulate(vehicle, cfg)
     xl = samples[-1]["x"]
     veh = runner.vehicle()
     for s in samples[:-1]:
-        veh.step(z.profile_eval(prof, s["t"] + validate.DT))
+        veh.step(z.profile_eval(prof, s["t"] + settings.DT))
     xm = veh.linear_state()
     for i in (z.X_R, z.X_PHI):
         assert xm[i] == pytest.approx(xl[i], rel=0.05)
@@ -90,7 +97,7 @@ def test_state_map_and_steady_turn_agree(runner, vehicle):
 
 @pytest.mark.parametrize("m", LIFT_SET, ids=lambda m: m.label)
 def test_lift_time_within_tolerance_and_linear_is_more_conservative(runner, vehicle, m):
-    row = validate.compare(vehicle, runner, m, with_preview=False)
+    row = compare(vehicle, runner, m, with_preview=False)
     assert row["lin_t_lift"] > 0 and row["mb_t_lift"] > 0
     # The linear model predicts lift first (more conservative) ...
     assert 0.0 <= row["dt_lift"] <= LIFT_LAG_MAX
@@ -102,13 +109,13 @@ def test_lift_time_within_tolerance_and_linear_is_more_conservative(runner, vehi
 
 def test_steering_rate_limit_is_reported(runner, vehicle):
     # 8 deg at 1.2 Hz asks for A pi f = 0.53 rad/s; the set allows 0.4.
-    m = validate.Maneuver("evasive", 8.0, 1.2)
+    m = Maneuver("evasive", 8.0, 1.2)
     prof = m.profile(runner.params.steering.v_max)
     r = runner.run(prof, stop_at_lift=True, record=False)
     assert r.steer_stats["clipped"] > 0
     assert r.steer_stats["max_rate_asked"] == pytest.approx(
         math.radians(8.0) * math.pi * 1.2, rel=0.01)
-    free = validate.MbRunner(vehicle, rate_limit=False).run(prof, stop_at_lift=True,
+    free = MbRunner(vehicle, rate_limit=False).run(prof, stop_at_lift=True,
                                                             record=False)
     assert free.steer_stats["clipped"] == 0
     assert free.t_lift < r.t_lift
@@ -117,9 +124,9 @@ def test_steering_rate_limit_is_reported(runner, vehicle):
 def test_min_preview_low_frequency_linear_asks_more(runner, vehicle):
     """Below ~1 Hz the linear analysis asks for more preview than the
     multibody model needs (measured 0.31 vs 0.26 s at 3 deg 0.3 Hz)."""
-    ls = validate.LinearSearch(vehicle)
+    ls = LinearSearch(vehicle)
     lin = ls.cell(math.radians(3.0), 0.3)
-    mbr = validate.mb_min_preview(runner, math.radians(3.0), 0.3,
+    mbr = mb_min_preview(runner, math.radians(3.0), 0.3,
                                   runner.params.steering.v_max)
     assert lin["status"] == mbr["status"] == "found"
     assert mbr["min_preview"] < lin["min_preview"] <= mbr["min_preview"] + 0.10
@@ -128,22 +135,22 @@ def test_min_preview_low_frequency_linear_asks_more(runner, vehicle):
 def test_min_preview_high_frequency_multibody_asks_more(runner, vehicle):
     """At 1.2 Hz the order turns, as with CarSim in the paper (measured
     0.12 linear vs 0.14 s multibody at 3 deg)."""
-    ls = validate.LinearSearch(vehicle)
+    ls = LinearSearch(vehicle)
     lin = ls.cell(math.radians(3.0), 1.2)
-    mbr = validate.mb_min_preview(runner, math.radians(3.0), 1.2,
+    mbr = mb_min_preview(runner, math.radians(3.0), 1.2,
                                   runner.params.steering.v_max)
     assert lin["status"] == mbr["status"] == "found"
     assert lin["min_preview"] < mbr["min_preview"] <= lin["min_preview"] + 0.10
     # The tire-lag variant (sigma = |C|/K_ras from the bridge) closes the gap
     # there: measured 0.16 s.
-    lag = validate.LinearSearch(vehicle, kind=z.MODEL_ROLL_LAG).cell(math.radians(3.0), 1.2)
+    lag = LinearSearch(vehicle, kind=z.MODEL_ROLL_LAG).cell(math.radians(3.0), 1.2)
     assert lag["status"] == "found"
     assert mbr["min_preview"] <= lag["min_preview"] <= mbr["min_preview"] + 0.05
 
 
 def test_min_preview_prevents_multibody_lift(runner, vehicle):
-    prof = validate.Maneuver("evasive", 3.0, 0.3).profile(0.4)
-    mbr = validate.mb_min_preview(runner, math.radians(3.0), 0.3, 0.4)
+    prof = Maneuver("evasive", 3.0, 0.3).profile(0.4)
+    mbr = mb_min_preview(runner, math.radians(3.0), 0.3, 0.4)
     ok = runner.run(prof, z.STRATEGY_RETURN, mbr["min_preview"], record=False)
     short = runner.run(prof, z.STRATEGY_RETURN, mbr["min_preview"] - 0.01, record=False)
     assert ok.t_lift < 0 and ok.t_trigger > 0 and ok.min_load_fraction >= mb.LIFT_FRACTION
@@ -166,10 +173,10 @@ def test_bank_emulation_matches_the_linear_bank_input(vehicle):
     steady roll (measured 0.0154 vs 0.0153 rad) and yZMP (0.148 vs 0.157)."""
     bank = math.radians(8.0)
     prof = z.make_profile(z.PROFILE_NONE, 0.0, 0.5)
-    cfg = z.sim_config(speed=validate.SPEED, bank=bank, dt=validate.DT, profile=prof,
+    cfg = z.sim_config(speed=settings.SPEED, bank=bank, dt=settings.DT, profile=prof,
                        strategy=z.STRATEGY_NONE, duration=3.0)
     samples, _ = z.simulate(vehicle, cfg)
-    veh = mb.MultibodyVehicle(speed=validate.SPEED, dt=validate.DT, bank=bank)
+    veh = mb.MultibodyVehicle(speed=settings.SPEED, dt=settings.DT, bank=bank)
     for _ in samples[:-1]:
         veh.step(0.0)
     xl, xm = samples[-1]["x"], veh.linear_state()
@@ -182,11 +189,11 @@ def test_mpc_prevents_lift_on_the_multibody_model(runner, vehicle):
     """The MPC's decisions, made on the linear model from the multibody
     state, keep every multibody tire loaded where the driver alone lifts one
     (docs/validation.md: the MPC)."""
-    m = validate.Maneuver("evasive", 3.0, 0.6)
+    m = Maneuver("evasive", 3.0, 0.6)
     prof = m.profile(runner.params.steering.v_max)
     alone = runner.run(prof, stop_at_lift=True, record=False)
     assert alone.t_lift > 0
-    mpc = validate.MbRunner(vehicle, mpc_kw={"y_max": 0.9,
+    mpc = MbRunner(vehicle, mpc_kw={"y_max": 0.9,
                                               "max_rate": runner.params.steering.v_max})
     res = mpc.run(prof, z.STRATEGY_MPC, 0.34, duration=alone.t_lift + 1.0, record=False)
     assert res.t_lift < 0 and res.min_load_fraction > 0.1
@@ -200,10 +207,10 @@ def test_zmpd_defaults_keep_the_multibody_tires_loaded(runner, vehicle):
     shipped settings): no lift, and the margin measured there."""
     import re
     ini = (ROOT / "daemon" / "zmpd.ini").read_text()
-    assert float(re.search(r"^horizon\s*=\s*([0-9.]+)", ini, re.M).group(1)) == validate.ZMPD_HORIZON
-    assert z.mpc_config().y_max == pytest.approx(validate.ZMPD_Y_MAX)
-    r = validate.MbRunner(vehicle)
-    rows = validate.defaults_grid(vehicle, r, [2.0], [0.2, 1.2])
+    assert float(re.search(r"^horizon\s*=\s*([0-9.]+)", ini, re.M).group(1)) == settings.ZMPD_HORIZON
+    assert z.mpc_config().y_max == pytest.approx(settings.ZMPD_Y_MAX)
+    r = MbRunner(vehicle)
+    rows = defaults_grid(vehicle, r, [2.0], [0.2, 1.2])
     for row in rows:
         assert row["driver_lift"]
         assert not row["return_lift"] and not row["mpc_lift"]

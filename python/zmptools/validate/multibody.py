@@ -1,0 +1,157 @@
+"""The multibody vehicle (CommonRoad's, zmptools.mb) as the plant of
+zmp_simulate's loop, under the library's guard and preview rows."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from .. import lib as z
+from .. import mb
+from .settings import BANK, DT, MPC_STEP, SETTLE_AFTER, SPEED
+
+
+@dataclass
+class MbResult:
+    t: list = field(default_factory=list)
+    steer: list = field(default_factory=list)
+    yzmp: list = field(default_factory=list)          # from the tire forces
+    yzmp_lin: list = field(default_factory=list)      # rows(T=0) on the mapped state
+    yzmp_preview: list = field(default_factory=list)  # rows(T) on the mapped state
+    min_load: list = field(default_factory=list)      # min F_z / F_z,static
+    t_lift: float = -1.0
+    t_trigger: float = -1.0
+    peak: float = 0.0
+    min_load_fraction: float = 1.0
+    steer_stats: dict = field(default_factory=dict)
+    ended: str = "duration"   # or "lift", "after-lift", "diverged"
+    dev_peak: float = 0.0     # MPC: largest |command - driver|, rad
+    fallbacks: int = 0        # MPC: decisions that fell back
+
+
+class MbRunner:
+    """The multibody model under the library's guard and preview rows."""
+
+    def __init__(self, v: z.Vehicle, params=None, speed=SPEED, bank=BANK, dt=DT,
+                 rate_limit=True, mpc_kw=None):
+        self.v, self.speed, self.bank, self.dt = v, speed, bank, dt
+        self.mpc_kw = mpc_kw or {}      # zmp_mpc_config fields for STRATEGY_MPC
+        self.params = params if params is not None else mb.bridge.load_params(3)
+        self.rate_limit = rate_limit
+        self.model = z.build_model(v, speed, z.MODEL_ROLL)
+        self.rows_now = z.preview_rows(self.model, 0.0)
+        self._rows = {}
+        self.inv_ht = 1.0 / self.model.half_track
+
+    def rows(self, T):
+        key = round(T, 6)
+        if key not in self._rows:
+            self._rows[key] = z.preview_rows(self.model, T)
+        return self._rows[key]
+
+    def vehicle(self):
+        return mb.MultibodyVehicle(self.params, speed=self.speed, dt=self.dt,
+                                   bank=self.bank, rate_limit=self.rate_limit)
+
+    def guard(self, prof, strategy):
+        gc = z.GuardLogic.default_config()
+        gc.strategy = strategy
+        gc.threshold = gc.warn = 1.0
+        gc.duration = 0.5 / prof.frequency if prof.frequency > 0 else 0.5
+        gc.counter_amplitude = abs(prof.amplitude)
+        gc.rest, gc.latch = 0.0, 1
+        return z.GuardLogic(gc)
+
+    def run(self, prof, strategy=z.STRATEGY_NONE, preview=0.0, duration=None,
+            stop_at_lift=False, record=True, start=None, after_lift=0.5,
+            guard_cfg=None) -> MbResult:
+        """zmp_simulate's loop with the multibody vehicle as the plant.
+        start = (k, MultibodyVehicle) resumes a run at sample k.  The model
+        has no lift-off (a lifted tire's force goes negative), so a run ends
+        after_lift seconds after the lift at the latest.  guard_cfg: this
+        guard (its strategy) instead of the paper's for the profile."""
+        dt = self.dt
+        if duration is None:
+            corr = 0.5 / prof.frequency if prof.frequency > 0 else 0.5
+            duration = z.profile_end(prof) + 2 * corr + 3.0
+        n = int(math.floor(duration / dt + 0.5)) + 1
+        if guard_cfg is not None:
+            strategy = guard_cfg.strategy
+            g = z.GuardLogic(guard_cfg)
+        else:
+            g = self.guard(prof, strategy)
+        if strategy == z.STRATEGY_MPC:
+            # the MPC decides every sample of this loop, horizon = preview
+            g.attach_mpc(self.v, self.speed, z.mpc_config(
+                horizon=max(1, round(preview / MPC_STEP)), period=dt, **self.mpc_kw))
+
+        def drive(k):
+            return z.profile_eval(prof, k * dt), self.speed, self.bank
+        return self._loop(drive, n, g, preview, stop_at_lift, record, start, after_lift)
+
+    def run_series(self, series, guard_cfg, preview, record=True) -> MbResult:
+        """The multibody vehicle playing a sampled series [(steer, speed,
+        bank)] under the library's guard: its speed hold follows each
+        sample's speed, its road-plane gravity each sample's bank, and the
+        preview rows are the linear model's at that speed."""
+        self.stepper = z.Stepper(self.v, self.dt, preview, series[0][1])
+        return self._loop(lambda k: series[min(k, len(series) - 1)], len(series),
+                          z.GuardLogic(guard_cfg), preview, False, record, None, 0.5)
+
+    def _loop(self, drive, n, g, preview, stop_at_lift, record, start, after_lift) -> MbResult:
+        dt = self.dt
+        k0, veh = start if start is not None else (0, self.vehicle())
+        rows_p = self.rows(preview)
+        res = MbResult()
+        t_end = None
+        for k in range(k0, n):
+            t = k * dt
+            steer = veh.steer
+            _, speed, bank = drive(k)
+            u = (steer, bank)
+            xl = veh.linear_state()
+            if speed == self.speed:
+                yp = z.rows_eval(rows_p, xl, u) * self.inv_ht
+                yl = z.rows_eval(self.rows_now, xl, u) * self.inv_ht if record else 0.0
+            else:   # a script's varying speed: the stepper's rows at this speed
+                self.stepper.set_speed(speed)
+                yl, yp = self.stepper.yzmp(xl, u)
+            if getattr(g, "mpc", None) is not None:
+                # the MPC's model is the run's one speed (run(), not run_series)
+                driver, driver_next = drive(k)[0], drive(k + 1)[0]
+                out = g.step_input(t, yp, steer, driver, xl[1:5], bank)
+                res.dev_peak = max(res.dev_peak, abs(g.command(t + dt, driver_next) - driver_next))
+                res.fallbacks += out.infeasible
+            else:
+                out = g.step(t, yp, steer)
+            y = veh.yzmp()
+            lf = veh.min_load_fraction()
+            res.peak = max(res.peak, abs(y))
+            res.min_load_fraction = min(res.min_load_fraction, lf)
+            if out.triggered and res.t_trigger < 0:
+                res.t_trigger = t
+            if record:
+                res.t.append(t); res.steer.append(steer); res.yzmp.append(y)
+                res.yzmp_preview.append(yp); res.min_load.append(lf)
+                res.yzmp_lin.append(yl)
+            if res.t_lift < 0 and lf < mb.LIFT_FRACTION:
+                res.t_lift = t
+                if stop_at_lift:
+                    res.ended = "lift"
+                    break
+            if res.t_lift >= 0 and t >= res.t_lift + after_lift:
+                res.ended = "after-lift"
+                break
+            if out.state == z.GUARD_HOLD and t_end is None:
+                t_end = t + SETTLE_AFTER
+            if t_end is not None and t >= t_end and stop_at_lift:
+                break
+            try:
+                veh.speed, veh.bank = speed, bank   # held over the step, as the series'
+                veh.step(g.command(t + dt, drive(k + 1)[0]))
+            except (ZeroDivisionError, ValueError, OverflowError):
+                res.ended = "diverged"   # e.g. a wheel speed reaching zero
+                break
+        res.steer_stats = veh.stats.as_dict()
+        g.release()
+        return res
+

@@ -1,5 +1,5 @@
 # make paper: every figure of the paper's section 4 and build/paper/REPORT.md,
-# from the zmp CLI's sweeps (python/zmptools/paper.py).  Not part of make check:
+# from the zmp CLI's sweeps (python/zmptools/paper/).  Not part of make check:
 # it runs the full grids (about 10 s on two cores).
 PAPER_DIR ?= $(O)/paper
 

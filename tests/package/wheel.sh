@@ -11,6 +11,9 @@ rm -rf "$out"; mkdir -p "$out"
 work=$(mktemp -d /tmp/zmp-wheel-test.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 
+# setuptools keeps python/build/ between builds: a module moved or deleted
+# since would ship again from there
+rm -rf "$repo/python/build"
 "$repo/.venv/bin/pip" wheel -q --no-deps -w "$out" "$repo/python" > "$out/build.log" 2>&1 \
     || { tail -20 "$out/build.log"; fail "pip wheel"; }
 whl=$(ls "$out"/zmptools-*.whl)

@@ -12,7 +12,8 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "python"))
 
-from zmptools import paper, report  # noqa: E402
+from zmptools import paper  # noqa: E402
+from zmptools.paper import collect, csvdata, derived, report, runner, scenario  # noqa: E402
 
 HEADER = ("maneuver,speed_mps,bank_deg,amplitude_deg,frequency_hz,min_preview_s,status,"
           "peak_uncorrected,peak_at_min_preview")
@@ -48,7 +49,7 @@ def write_synthetic(data: Path) -> None:
     data.mkdir(parents=True)
     shifts = {"grid1": 0, "grid2": -0.1, "grid1_lag": 0.01, "grid2_lag": -0.09, "grid1_trim": 0.02,
               "grid1_bank0": -0.06, "grid1_bank4": -0.06}
-    for name in paper.GRIDS:
+    for name in scenario.GRIDS:
         scale = {"grid1_v2": 0.7, "grid1_v3": 0.4, "grid1_bank0": 0.8}.get(name, 1.0)
         (data / f"{name}.csv").write_text(sweep_csv(AMPS, FREQS, shift=shifts.get(name, -0.05),
                                                     scale=scale))
@@ -77,7 +78,7 @@ def write_synthetic(data: Path) -> None:
     (data / "speed_nolag.csv").write_text(sweep_csv([-23], [0.2], speeds=speeds))
     lag = sweep_csv([-23], [0.2], speeds=speeds, shift=0.01)
     (data / "speed_lag.csv").write_text(lag)
-    for name in paper.STANDARD:
+    for name in scenario.STANDARD:
         (data / f"{name}.csv").write_text(sweep_csv([2, 6, 10, 14], [0.7], speeds=(10, 22.35, 40)))
     (data / "mpc_horizon.csv").write_text(sweep_csv(AMPS, FREQS, shift=-0.2))
     head = ("amplitude_deg,frequency_hz,min_preview_s,c1_peak,c1_lift,c1_dev_rms_deg,"
@@ -90,7 +91,7 @@ def write_synthetic(data: Path) -> None:
         rows = [f"{x:.3f},{19.4 * x:.3f},{-1.5 * math.sin(x):.4f},{0.1 * x:.4f},0.01,0.01,"
                 f"{peak * math.sin(x):.4f},{2 if suffix == '' and 1 < x < 1.5 else 0}"
                 for x in np.arange(0, 6, 0.01)]
-        (data / f"moose70{suffix}.csv").write_text(paper.MOOSE_COLS + "\n" + "\n".join(rows) + "\n")
+        (data / f"moose70{suffix}.csv").write_text(derived.MOOSE_COLS + "\n" + "\n".join(rows) + "\n")
     for v, ssf, scale in (("v1", 0.654, 1.0), ("v2", 0.808, 0.7), ("v3", 1.155, 0.2)):
         (data / f"info_{v}.txt").write_text(f"name x\nSSF {ssf}\n")
         (data / f"ssf_{v}.csv").write_text(sweep_csv([-23], [0.16, 0.2], scale=scale,
@@ -98,7 +99,7 @@ def write_synthetic(data: Path) -> None:
 
 
 def test_read_csv_types_and_empty_cells():
-    cols = paper.read_csv(sweep_csv([-4, -24], [0.3]))
+    cols = csvdata.read_csv(sweep_csv([-4, -24], [0.3]))
     assert cols["amplitude_deg"].dtype == float
     assert list(cols["status"]) == ["no_rollover", "found"]
     assert math.isnan(cols["min_preview_s"][0]) and cols["min_preview_s"][1] > 0
@@ -106,13 +107,13 @@ def test_read_csv_types_and_empty_cells():
 
 def test_read_csv_rejects_ragged_and_empty():
     with pytest.raises(ValueError):
-        paper.read_csv("a,b\n1\n")
+        csvdata.read_csv("a,b\n1\n")
     with pytest.raises(ValueError):
-        paper.read_csv("# only a comment\n")
+        csvdata.read_csv("# only a comment\n")
 
 
 def test_grid_shape_lookup_and_counts():
-    g = paper.Grid.from_sweep(paper.read_csv(sweep_csv(AMPS, FREQS)))
+    g = csvdata.Grid.from_sweep(csvdata.read_csv(sweep_csv(AMPS, FREQS)))
     assert g.preview.shape == (4, 5)
     assert list(g.amplitudes) == [-24, -16, -8, -4]
     assert g.count("no_rollover") == 5 and g.count("found") == 15 and g.cells == 20
@@ -122,14 +123,14 @@ def test_grid_shape_lookup_and_counts():
 
 
 def test_measures_follow_the_synthetic_trends():
-    g = paper.Grid.from_sweep(paper.read_csv(sweep_csv(AMPS, FREQS)))
+    g = csvdata.Grid.from_sweep(csvdata.read_csv(sweep_csv(AMPS, FREQS)))
     n, ok, strict = report.trend(g, "frequency")
     assert n == 12 and ok == n and strict == n
     n, ok, _ = report.trend(g, "amplitude")
     assert n == 10 and ok == n
     mx, a, f = report.grid_max(g)
     assert (a, f) == (-24, 0.15) and mx == pytest.approx(np.nanmax(g.preview))
-    g2 = paper.Grid.from_sweep(paper.read_csv(sweep_csv(AMPS, FREQS, shift=-0.1)))
+    g2 = csvdata.Grid.from_sweep(csvdata.read_csv(sweep_csv(AMPS, FREQS, shift=-0.1)))
     d = report.paired(g, g2, fmax=0.8)
     assert d.size == 9 and np.allclose(d, -0.1, atol=0.006)
     assert report.band_share(g) == (15, 15)
@@ -137,17 +138,17 @@ def test_measures_follow_the_synthetic_trends():
 
 def test_trend_counts_a_violation():
     text = sweep_csv([-24], [0.15, 0.3, 0.55]).replace(",0.3,0.", ",0.3,9.")
-    g = paper.Grid.from_sweep(paper.read_csv(text))
+    g = csvdata.Grid.from_sweep(csvdata.read_csv(text))
     n, ok, _ = report.trend(g, "frequency")
     assert (n, ok) == (2, 1)
 
 
 def test_ssf_from_info_and_ini(tmp_path):
-    assert paper.info_ssf("mass 3255 kg\nSSF: 0.654 (T_r/2h)\n") == 0.654
-    assert paper.info_ssf("nothing here") is None
+    assert collect.info_ssf("mass 3255 kg\nSSF: 0.654 (T_r/2h)\n") == 0.654
+    assert collect.info_ssf("nothing here") is None
     ini = tmp_path / "v.ini"
     ini.write_text("[vehicle]\nh = 1.234 ; m\nT_r = 1.615\n")
-    assert paper.ini_ssf(ini) == pytest.approx(0.654, abs=5e-4)
+    assert collect.ini_ssf(ini) == pytest.approx(0.654, abs=5e-4)
 
 
 def test_cached_run_draws_every_figure_and_the_report(tmp_path):
@@ -170,11 +171,11 @@ def test_cached_run_draws_every_figure_and_the_report(tmp_path):
 def test_sim_summary_and_driver_side():
     text = ("peak |yZMP| 1.4184 at t = 1.905 s (max +0.9567, min -1.4184); correction triggered "
             "at t = 0.583 s; wheel lift at t = 1.625 s\n")
-    assert paper.parse_summary(text) == (0.9567, 1.4184)
+    assert derived.parse_summary(text) == (0.9567, 1.4184)
     with pytest.raises(ValueError):
-        paper.parse_summary("garbage")
-    assert paper.driver_side({"yzmp_now": np.array([0.0, 2.1, -0.3])}) == 1
-    assert paper.driver_side({"yzmp_now": np.array([0.0, 0.4, -1.3])}) == -1
+        derived.parse_summary("garbage")
+    assert csvdata.driver_side({"yzmp_now": np.array([0.0, 2.1, -0.3])}) == 1
+    assert csvdata.driver_side({"yzmp_now": np.array([0.0, 0.4, -1.3])}) == -1
     x = np.array([0.0, 0.1, 0.2])
     assert report.first_below(x, np.array([1.2, 0.97, 0.5])) == 0.1
     assert math.isnan(report.first_below(x, np.array([1.2, 1.1, 1.0])))
@@ -186,13 +187,13 @@ ZMP = ROOT / "build" / "bin" / "zmp"
 
 @pytest.mark.skipif(not ZMP.exists(), reason="build/bin/zmp not built (run make)")
 def test_runner_against_the_real_cli(tmp_path):
-    r = paper.Runner(str(ZMP), tmp_path, cwd=ROOT)
-    cols = paper.read_csv(r.run("cell", paper.sweep_args(paper.VEHICLES["v1"], 1, "-8.5,-2", "0.55")))
-    g = paper.Grid.from_sweep(cols)
+    r = runner.Runner(str(ZMP), tmp_path, cwd=ROOT)
+    cols = csvdata.read_csv(r.run("cell", collect.sweep_args(scenario.VEHICLES["v1"], 1, "-8.5,-2", "0.55")))
+    g = csvdata.Grid.from_sweep(cols)
     assert g.cells == 2 and g.at(-2, 0.55)[1] == "no_rollover"
     assert r.timings["cell"]["cells"] == 2 and r.timings["cell"]["command"].startswith("build/bin/zmp sweep")
-    assert (tmp_path / "cell.csv").read_text().startswith(paper.SWEEP_COLS)
-    with pytest.raises(paper.CliError):
+    assert (tmp_path / "cell.csv").read_text().startswith(csvdata.SWEEP_COLS)
+    with pytest.raises(runner.CliError):
         r.run("bad", ["sweep", "--vehicle=/nonexistent.ini", "--maneuver=1", "--amplitude=-8", "--frequency=0.5"])
-    again = paper.Runner(str(ZMP), tmp_path, cached=True)
+    again = runner.Runner(str(ZMP), tmp_path, cached=True)
     assert again.run("cell", []) == (tmp_path / "cell.csv").read_text()

@@ -1,0 +1,52 @@
+"""MPC against correction #1: intrusiveness and the minimum MPC horizon."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ..csvdata import Grid
+
+
+def fig_mpc(cmp: dict, horizon: Grid, path: Path) -> None:
+    """MPC against correction #1 at the same preview: (a) RMS deviation from
+    the driver's steering, ratio MPC / #1 per cell; (b) the distributions of
+    that ratio and of the peak deviation's; (c) the fewest MPC horizon steps
+    that prevent lift."""
+    fig, axes = plt.subplots(1, 3, figsize=(15.5, 4.2))
+    a, f = cmp["amplitude_deg"], cmp["frequency_hz"]
+    ratio = cmp["mpc_dev_rms_deg"] / cmp["c1_dev_rms_deg"]
+    sc = axes[0].scatter(f, a, c=ratio, cmap="RdYlGn_r", vmin=0, vmax=2, s=55, marker="s")
+    lifted = cmp["mpc_lift"] > 0.5
+    if lifted.any():
+        axes[0].plot(f[lifted], a[lifted], "kx", ms=7, label="MPC: wheel lift")
+        axes[0].legend(loc="lower right")
+    fig.colorbar(sc, ax=axes[0], pad=0.02).set_label("RMS deviation, MPC / correction #1")
+    axes[0].set(xlabel="steering frequency (Hz)", ylabel="steering amplitude (deg)",
+                title="(a) intrusiveness at #1's min preview")
+    pk_ratio = cmp["mpc_dev_peak_deg"] / cmp["c1_dev_peak_deg"]
+    bins = np.linspace(0, max(2.0, float(np.nanmax([ratio.max(), pk_ratio.max()]))), 41)
+    axes[1].hist(ratio, bins=bins, alpha=0.6, label="RMS deviation")
+    axes[1].hist(pk_ratio, bins=bins, alpha=0.6, label="peak deviation")
+    axes[1].axvline(1.0, color="k", lw=1)
+    axes[1].set(xlabel="MPC / correction #1", ylabel="cells",
+                title=f"(b) distribution over {len(ratio)} cells")
+    axes[1].legend()
+    hz = np.ma.masked_invalid(horizon.preview)
+    F, A = np.meshgrid(horizon.frequencies, horizon.amplitudes)
+    pc = axes[2].pcolormesh(F, A, hz, cmap="viridis", shading="nearest")
+    fig.colorbar(pc, ax=axes[2], pad=0.02).set_label("minimum MPC horizon (s)")
+    axes[2].set(xlabel="steering frequency (Hz)", ylabel="steering amplitude (deg)",
+                title="(c) minimum MPC horizon (grey: no rollover)")
+    nr = horizon.mask("no_rollover")
+    if nr.any():
+        axes[2].pcolormesh(F, A, np.ma.masked_where(~nr, np.ones_like(hz)), cmap="Greys",
+                           vmin=0, vmax=2.5, shading="nearest")
+    for ax in axes[[0, 2]]:
+        ax.grid(False)
+    fig.suptitle("MPC (least intrusive steering, y_max 0.9) against correction #1 on the "
+                 "paper's grid (every other cell; 26.8 m/s, bank 8°)")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

@@ -140,7 +140,7 @@ def _main(argv) -> int:
         print(f"zmp-validate: {e}", file=sys.stderr)
         return 2
     if args.script:
-        from .script import ScriptError
+        from ..script import ScriptError
         if args.cmd:
             ap.error("--script runs instead of a subcommand")
         try:

@@ -14,7 +14,7 @@ def script_compare(v, path: str, rate_limit: bool = True) -> dict:
     """A manoeuvre script on both models: its series (compiled on the linear
     roll model of v, the driver's loop included) played by the linear model
     and by the multibody vehicle, without and with the script's guard."""
-    from . import script as S
+    from .. import script as S
     sc = S.load(path)
     sc.vehicle = v
     # both models step at the multibody RK4 step: the script is sampled there

@@ -2,10 +2,12 @@
 from __future__ import annotations
 
 import re
+from functools import partial
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
-from .csvdata import (BODE_COLS, PEAKS_COLS, SIM_COLS, Grid, point_preview, read_csv, require,
+from .csvdata import (BODE_COLS, Cols, PEAKS_COLS, SIM_COLS, Grid, point_preview, read_csv, require,
                       speed_grid)
 from .derived import MOOSE_COLS, compare_csv, driver_side_csv, moose_csv, moose_lanes, sides_csv
 from .runner import Runner
@@ -39,27 +41,32 @@ def sweep_args(vehicle: str, maneuver: int, amplitude: str = AMPLITUDES,
 
 @dataclass
 class Data:
-    grids: dict = field(default_factory=dict)     # name -> Grid
-    points: dict = field(default_factory=dict)    # name -> sweep columns
-    peaks: dict = field(default_factory=dict)     # 1, 2 -> columns
-    sides: dict = field(default_factory=dict)     # 1, 2 -> preview_s, peak_pos, peak_neg
-    driver_side: dict | None = None               # #2 cells judged on the driver's side only
-    sims: dict = field(default_factory=dict)      # (maneuver, corrected) -> columns
-    sim_preview: dict = field(default_factory=dict)
-    bode: dict | None = None
-    speed: dict = field(default_factory=dict)     # 'nolag', 'lag' -> columns
-    ssf: dict = field(default_factory=dict)       # vehicle -> (ssf, columns)
-    standard: dict = field(default_factory=dict)  # STANDARD name -> Grid over (amplitude, speed)
+    grids: dict[str, Grid] = field(default_factory=dict)     # name -> Grid
+    points: dict[str, Cols] = field(default_factory=dict)    # name -> sweep columns
+    peaks: dict[int, Cols] = field(default_factory=dict)     # 1, 2 -> columns
+    sides: dict[int, Cols] = field(default_factory=dict)     # 1, 2 -> preview_s, peak_pos, peak_neg
+    driver_side: Cols | None = None               # #2 cells judged on the driver's side only
+    sims: dict[tuple[int, bool], Cols] = field(default_factory=dict)  # (maneuver, corrected) -> columns
+    sim_preview: dict[int, float] = field(default_factory=dict)
+    bode: Cols | None = None
+    speed: dict[str, Cols] = field(default_factory=dict)     # 'nolag', 'lag' -> columns
+    ssf: dict[str, tuple[float, Cols]] = field(default_factory=dict)  # vehicle -> (ssf, columns)
+    standard: dict[str, Grid] = field(default_factory=dict)  # STANDARD name -> Grid over (amplitude, speed)
     mpc_horizon: Grid | None = None               # min MPC horizon over the MPC grid
-    mpc_compare: dict | None = None               # columns of compare_csv
-    timings: dict = field(default_factory=dict)
-    moose: dict = field(default_factory=dict)     # True/False (corrected) -> columns
+    mpc_compare: Cols | None = None               # columns of compare_csv
+    timings: dict[str, dict[str, Any]] = field(default_factory=dict)
+    # True/False (corrected) -> columns; "lanes" -> the moose script's lanes
+    moose: dict[Any, Any] = field(default_factory=dict)
 
 
 def standard_args(vehicle: str, name: str) -> list[str]:
     man, amps, speeds = STANDARD[name]
     return ["sweep", f"--vehicle={vehicle}", f"--maneuver={man}", f"--amplitude={amps}",
             f"--speed={speeds}", f"--bank={STANDARD_BANK:g}", "--format=csv"]
+
+
+def _moose(_r: Runner, root: Path, corrected: bool) -> str:
+    return moose_csv(root, corrected)
 
 
 def collect(r: Runner, root: Path) -> Data:
@@ -80,7 +87,7 @@ def collect(r: Runner, root: Path) -> Data:
         require(d.peaks[m], PEAKS_COLS, "peaks")
         base = ["sim", f"--vehicle={veh['v1']}", f"--maneuver={m}", f"--amplitude={a}",
                 f"--frequency={f}"]
-        d.sides[m] = read_csv(r.derived(f"sides{m}", lambda rr, b=base: sides_csv(rr, b)))
+        d.sides[m] = read_csv(r.derived(f"sides{m}", partial(sides_csv, base=base)))
         t, st = point_preview(d.points[f"example{m}"], a, f)
         if st != "found":
             t = BODE_PREVIEW  # still draw the case; the report says it was not found
@@ -120,7 +127,7 @@ def collect(r: Runner, root: Path) -> Data:
                                        lambda rr: compare_csv(rr, veh["v1"], d.grids["grid1"])))
     for corrected in (True, False):
         name = "moose70" + ("" if corrected else "_off")
-        d.moose[corrected] = read_csv(r.derived(name, lambda rr, c=corrected: moose_csv(root, c)))
+        d.moose[corrected] = read_csv(r.derived(name, partial(_moose, root=root, corrected=corrected)))
         require(d.moose[corrected], MOOSE_COLS, "moose")
     d.moose["lanes"] = moose_lanes(root)
     d.timings = r.timings

@@ -13,6 +13,7 @@ import argparse
 import os
 import sys
 from pathlib import Path
+from typing import Sequence
 
 from .. import cli
 from .. import paths
@@ -25,7 +26,7 @@ def main(argv: list[str] | None = None) -> int:
     return cli.guard("zmptools.paper", _main, argv)
 
 
-def _main(argv) -> int:
+def _main(argv: Sequence[str] | None) -> int:
     p = cli.Parser(prog="zmptools.paper", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", default="build/paper", help="output directory (default %(default)s)")

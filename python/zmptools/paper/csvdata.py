@@ -9,6 +9,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+# A CLI CSV's columns by name: float arrays, or object arrays of strings.
+Cols = dict[str, np.ndarray]
+
 
 def read_csv(text: str) -> dict[str, np.ndarray]:
     """Columns of a CLI CSV: floats where every cell parses (empty -> NaN),
@@ -32,7 +35,7 @@ def read_csv(text: str) -> dict[str, np.ndarray]:
     return cols
 
 
-def require(cols: dict, names: str, what: str) -> None:
+def require(cols: Cols, names: str, what: str) -> None:
     missing = [n for n in names.split(",") if n not in cols]
     if missing:
         raise ValueError(f"{what}: missing columns {missing}")
@@ -57,7 +60,7 @@ class Grid:
     peak_at_min: np.ndarray
 
     @classmethod
-    def from_sweep(cls, cols: dict) -> "Grid":
+    def from_sweep(cls, cols: Cols) -> "Grid":
         require(cols, SWEEP_COLS, "sweep")
         amps = np.unique(np.round(cols["amplitude_deg"], 6))
         freqs = np.unique(np.round(cols["frequency_hz"], 6))
@@ -77,7 +80,7 @@ class Grid:
         return g
 
     def mask(self, status: str) -> np.ndarray:
-        return self.status == status
+        return np.asarray(self.status == status)
 
     def count(self, status: str) -> int:
         return int(np.count_nonzero(self.mask(status)))
@@ -94,14 +97,14 @@ class Grid:
         return float(self.preview[i[0], j[0]]), str(self.status[i[0], j[0]])
 
 
-def speed_grid(cols: dict) -> Grid:
+def speed_grid(cols: Cols) -> Grid:
     """A sweep over amplitude x speed (one frequency) as a Grid whose second
     axis holds the speeds."""
     require(cols, SWEEP_COLS, "sweep")
     return Grid.from_sweep(dict(cols, frequency_hz=cols["speed_mps"]))
 
 
-def point_preview(cols: dict, amplitude: float, frequency: float) -> tuple[float, str]:
+def point_preview(cols: Cols, amplitude: float, frequency: float) -> tuple[float, str]:
     k = np.flatnonzero(np.isclose(cols["amplitude_deg"], amplitude)
                        & np.isclose(cols["frequency_hz"], frequency))
     if k.size == 0:
@@ -109,7 +112,7 @@ def point_preview(cols: dict, amplitude: float, frequency: float) -> tuple[float
     return float(cols["min_preview_s"][k[0]]), str(cols["status"][k[0]])
 
 
-def driver_side(uncorrected: dict) -> int:
+def driver_side(uncorrected: Cols) -> int:
     """+1 or -1: the sign of yZMP where the driver's input alone lifts the wheels."""
     y = uncorrected["yzmp_now"]
     return 1 if np.nanmax(y) >= -np.nanmin(y) else -1

@@ -7,6 +7,7 @@ from __future__ import annotations
 import os
 import re
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -128,7 +129,7 @@ def moose_csv(root: Path, corrected: bool) -> str:
     return "\n".join(out) + "\n"
 
 
-def moose_lanes(root: Path) -> list:
+def moose_lanes(root: Path) -> list[Any]:
     from zmptools import script as S
     s = S.load(root / MOOSE_SCRIPT)
     return next(seg.follow.lanes for seg in s.segments if seg.follow is not None)

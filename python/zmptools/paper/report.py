@@ -41,7 +41,7 @@ class Row:
 
 # ---- measures over grids ---------------------------------------------------------
 def found(g: Grid) -> np.ndarray:
-    return g.preview[np.isfinite(g.preview)]
+    return np.asarray(g.preview[np.isfinite(g.preview)])
 
 
 def grid_range(g: Grid) -> tuple[float, float]:
@@ -82,7 +82,7 @@ def paired(g_ref: Grid, g: Grid, fmax: float | None = None) -> np.ndarray:
     d = g.preview - g_ref.preview
     if fmax is not None:
         d = d[:, g.frequencies < fmax]
-    return d[np.isfinite(d)]
+    return np.asarray(d[np.isfinite(d)])
 
 
 def band_share(g: Grid) -> tuple[int, int]:
@@ -102,7 +102,7 @@ def stats(d: np.ndarray, unit: str = "cells") -> str:
             f"range {d.min():+.2f}…{d.max():+.2f} s over {d.size} {unit}")
 
 
-def driver_side_gain(d: Data):
+def driver_side_gain(d: Data) -> tuple[np.ndarray, np.ndarray] | None:
     """(#1 - #2 judged on the driver's side only, #1 - #2 as found) over the
     cells of the driver-side diagnostic where all three are found."""
     c = d.driver_side
@@ -321,7 +321,7 @@ def second_correction_text(d: Data) -> list[str]:
         lo_, hi_ = sorted((float(dboth.mean()), float(dd.mean())))
         where = ("lies between the two readings" if lo_ <= 0.1 <= hi_ else
                  "matches neither reading")
-        def less(x):
+        def less(x: float) -> str:
             return f"{abs(x):.3f} s {'less' if x > 0 else 'more'}"
         out.append(
             f"Over {dd.size} cells below {SKID_HZ} Hz (every other amplitude and frequency), #2 "
@@ -401,7 +401,8 @@ def q(x: np.ndarray) -> str:
 def mpc_text(d: Data) -> list[str]:
     """MPC against correction #1 at the same preview, and the MPC's own
     minimum horizon."""
-    c = d.mpc_compare
+    c, h = d.mpc_compare, d.mpc_horizon
+    assert c is not None and h is not None   # render() asks only when both are there
     n = len(c["amplitude_deg"])
     c1_ok = c["c1_lift"] < 0.5
     m_ok = c["mpc_lift"] < 0.5
@@ -409,7 +410,6 @@ def mpc_text(d: Data) -> list[str]:
     rms = c["mpc_dev_rms_deg"] / c["c1_dev_rms_deg"]
     pk = c["mpc_dev_peak_deg"] / c["c1_dev_peak_deg"]
     less = int(np.count_nonzero(rms[both] < 1.0))
-    h = d.mpc_horizon
     lo, hi = grid_range(h)
     out = ["Beyond the paper: the strategy `mpc` (docs/mpc.md) steers as little as it can "
            "away from the driver, subject to |normalised yZMP| ≤ 0.9 over its horizon, the road-wheel "
@@ -455,7 +455,7 @@ def render(d: Data, figs: dict[str, str]) -> str:
     for k, r in enumerate(R, start=1):
         out.append(f"| {k} | {r.item} | {r.paper} | {r.ours} | {r.criterion} | {yesno(r.agrees)} | {r.note} |")
     judged = [r for r in R if r.agrees is not None]
-    out += ["", f"**{sum(r.agrees for r in judged)} of {len(judged)} judged rows agree.**", ""]
+    out += ["", f"**{sum(bool(r.agrees) for r in judged)} of {len(judged)} judged rows agree.**", ""]
     disagree = [r for r in judged if not r.agrees]
     if disagree:
         out += ["Rows that do not agree:", ""]

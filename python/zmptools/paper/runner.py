@@ -10,6 +10,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, Callable
 
 
 class CliError(RuntimeError):
@@ -25,15 +26,15 @@ class Runner:
     cached: bool = False
     jobs: int | None = None
     cwd: Path | None = None   # the source tree: vehicle paths are relative to it
-    timings: dict = field(default_factory=dict)
+    timings: dict[str, dict[str, Any]] = field(default_factory=dict)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self.data_dir.mkdir(parents=True, exist_ok=True)
         tfile = self.data_dir / "timings.json"
         if self.cached and tfile.exists():
             self.timings = json.loads(tfile.read_text())
 
-    def derived(self, name: str, make) -> str:
+    def derived(self, name: str, make: Callable[[Runner], str]) -> str:
         """OUT/data/NAME.csv made by make(self) from several runs (or read back)."""
         path = self.data_dir / f"{name}.csv"
         if self.cached:

@@ -9,6 +9,7 @@ import math
 import sys
 import time
 from pathlib import Path
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -33,7 +34,7 @@ def parse_list(s: str) -> list[float]:
 
 
 
-def list_arg(lo: float, hi: float, most: int = 200):
+def list_arg(lo: float, hi: float, most: int = 200) -> Callable[[str], str]:
     """argparse type of a parse_list() value: every value finite in [lo, hi],
     at most `most` of them (a count is what linspace would allocate)."""
     def parse(s: str) -> str:
@@ -56,11 +57,11 @@ def list_arg(lo: float, hi: float, most: int = 200):
     return parse
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     return cli.guard("zmp-validate", _main, argv)
 
 
-def _main(argv) -> int:
+def _main(argv: Sequence[str] | None) -> int:
     ap = cli.Parser(
         prog="zmp-validate", description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -144,15 +145,15 @@ def _main(argv) -> int:
         if args.cmd:
             ap.error("--script runs instead of a subcommand")
         try:
-            r = script_compare(v, args.script, not args.no_rate_limit)
+            compared = script_compare(v, args.script, not args.no_rate_limit)
         except ScriptError as e:
             print(f"zmp-validate: {e}", file=sys.stderr)
             return 2
         if args.script_format == "json":
-            json.dump(r, sys.stdout, indent=1)
+            json.dump(compared, sys.stdout, indent=1)
             print()
         else:
-            print_script_compare(r)
+            print_script_compare(compared)
         return 0
     if not args.cmd:
         ap.error("a subcommand (table, contour, defaults, mpc, trace) or --script FILE")

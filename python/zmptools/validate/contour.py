@@ -5,6 +5,8 @@ from __future__ import annotations
 import csv
 import math
 import time
+from pathlib import Path
+from typing import TextIO
 
 import numpy as np
 
@@ -12,18 +14,26 @@ from .. import lib as z
 from .linear import LinearSearch
 from .maneuver import up_slope_sign
 from .mb_search import mb_min_preview
+from .multibody import MbRunner
 from .rows import fmt
 from .settings import SPEED
 
 
-def contour_grid(v, runner, amplitudes_deg, freqs, log=None):
+# (amplitude, frequency) -> (linear status, multibody status, multibody runs,
+# rate-clipped steps, passes at zero)
+CellStatus = dict[tuple[float, float], tuple[str, str, int, int, int]]
+
+
+def contour_grid(v: z.Vehicle, runner: MbRunner, amplitudes_deg: list[float], freqs: list[float],
+                 log: TextIO | None = None
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, CellStatus, float]:
     ls = LinearSearch(v, runner.speed, runner.bank, runner.dt)
     gs = LinearSearch(v, runner.speed, runner.bank, runner.dt, kind=z.MODEL_ROLL_LAG)
     rate = runner.params.steering.v_max
     lin = np.full((len(amplitudes_deg), len(freqs)), np.nan)
     lag = np.full_like(lin, np.nan)
     mbg = np.full_like(lin, np.nan)
-    status = {}
+    status: CellStatus = {}
     t0 = time.perf_counter()
     for i, a in enumerate(amplitudes_deg):
         for j, f in enumerate(freqs):
@@ -49,7 +59,8 @@ def contour_grid(v, runner, amplitudes_deg, freqs, log=None):
 
 
 
-def write_contour_csv(path, amps, freqs, lin, lag, mbg, status) -> None:
+def write_contour_csv(path: Path, amps: list[float], freqs: list[float], lin: np.ndarray,
+                      lag: np.ndarray, mbg: np.ndarray, status: CellStatus) -> None:
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["amplitude_deg", "frequency_hz", "lin_min_preview_s", "lin_status",
@@ -63,8 +74,10 @@ def write_contour_csv(path, amps, freqs, lin, lag, mbg, status) -> None:
                             s[1], s[2], s[3], s[4], fmt(lag[i, j], ".2f")])
 
 
-def draw_contours(amps, freqs, lin, mbg, path, title_extra="", clip=None, speed=SPEED,
-                  bank_deg=0.0, lag=None):
+def draw_contours(amps: np.ndarray, freqs: np.ndarray, lin: np.ndarray, mbg: np.ndarray,
+                  path: Path, title_extra: str = "", clip: np.ndarray | None = None,
+                  speed: float = SPEED, bank_deg: float = 0.0,
+                  lag: np.ndarray | None = None) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

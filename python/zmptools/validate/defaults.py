@@ -2,14 +2,18 @@
 from __future__ import annotations
 
 import sys
+from typing import TextIO
 
 from .. import lib as z
 from .maneuver import Maneuver, up_slope
+from .multibody import MbRunner
+from .rows import Row
 from .settings import ZMPD_HORIZON, ZMPD_Y_MAX
 
 
-def defaults_grid(v, runner, amplitudes_deg, freqs, horizon=ZMPD_HORIZON, y_max=ZMPD_Y_MAX,
-                  log=None) -> list[dict]:
+def defaults_grid(v: z.Vehicle, runner: MbRunner, amplitudes_deg: list[float],
+                  freqs: list[float], horizon: float = ZMPD_HORIZON, y_max: float = ZMPD_Y_MAX,
+                  log: TextIO | None = None) -> list[Row]:
     """zmpd's shipped settings on every cell of the contour grid, on the
     multibody vehicle: correction #1 with zmpd's guard (not the paper's
     latched one), and the MPC at the same horizon; the driver alone for
@@ -42,7 +46,8 @@ def defaults_grid(v, runner, amplitudes_deg, freqs, horizon=ZMPD_HORIZON, y_max=
 
 
 
-def print_defaults(rows, horizon, y_max, seconds, out=sys.stdout):
+def print_defaults(rows: list[Row], horizon: float, y_max: float, seconds: float,
+                   out: TextIO = sys.stdout) -> None:
     n = len(rows)
     lifts = sum(r["driver_lift"] for r in rows)
     for key, name in (("return", "correction #1 (zmpd's guard)"),

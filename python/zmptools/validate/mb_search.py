@@ -3,6 +3,7 @@ scan; the linear model's search is the library's)."""
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -14,7 +15,7 @@ from .settings import PREVIEW_MAX, PREVIEW_STEP, SCAN_COARSE, SCAN_TOP
 
 
 def mb_min_preview(runner: MbRunner, amplitude: float, frequency: float,
-                   rate_limit: float) -> dict:
+                   rate_limit: float) -> dict[str, Any]:
     """Smallest preview on the 0.01 s lattice from which on correction #1
     keeps every multibody tire above 2.5 % of its static load.
 
@@ -49,7 +50,7 @@ def mb_min_preview(runner: MbRunner, amplitude: float, frequency: float,
         return dict(base, status="no-rollover", min_preview=-1.0)
     X = np.array(xs)
     U = np.array(us)
-    cache = {}
+    cache: dict[int, bool] = {}
 
     def prevented(ip: int) -> bool:
         if ip in cache:
@@ -67,7 +68,7 @@ def mb_min_preview(runner: MbRunner, amplitude: float, frequency: float,
         base["simulations"] += 1
         res = runner.run(prof, z.STRATEGY_RETURN, ip * PREVIEW_STEP, stop_at_lift=True,
                          record=False, start=(k, v2))
-        cache[ip] = res.t_lift < 0
+        cache[ip] = bool(res.t_lift < 0)
         return cache[ip]
 
     coarse = int(round(SCAN_COARSE / PREVIEW_STEP))

@@ -1,16 +1,19 @@
 """zmp-validate mpc: the MPC strategy on both models, for each y_max tried."""
 from __future__ import annotations
 
+import argparse
 import math
+from typing import TextIO
 
 from .. import lib as z
 from .. import mb
 from .maneuver import DEFAULT_SET, up_slope
 from .multibody import MbRunner
+from .rows import Row
 from .settings import MPC_STEP, MPC_Y_MAX
 
 
-def mpc_table(v, args, f) -> list[dict]:
+def mpc_table(v: z.Vehicle, args: argparse.Namespace, f: TextIO) -> list[Row]:
     """Each manoeuvre of DEFAULT_SET under the MPC at one horizon, for each
     y_max of MPC_Y_MAX: the linear model's run (zmp_simulate) and the
     multibody one with the same decisions made on its mapped state."""

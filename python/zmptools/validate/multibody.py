@@ -4,25 +4,26 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
 
+from .. import bridge, mb
 from .. import lib as z
-from .. import mb
 from .settings import BANK, DT, MPC_STEP, SETTLE_AFTER, SPEED
 
 
 @dataclass
 class MbResult:
-    t: list = field(default_factory=list)
-    steer: list = field(default_factory=list)
-    yzmp: list = field(default_factory=list)          # from the tire forces
-    yzmp_lin: list = field(default_factory=list)      # rows(T=0) on the mapped state
-    yzmp_preview: list = field(default_factory=list)  # rows(T) on the mapped state
-    min_load: list = field(default_factory=list)      # min F_z / F_z,static
+    t: list[float] = field(default_factory=list)
+    steer: list[float] = field(default_factory=list)
+    yzmp: list[float] = field(default_factory=list)          # from the tire forces
+    yzmp_lin: list[float] = field(default_factory=list)      # rows(T=0) on the mapped state
+    yzmp_preview: list[float] = field(default_factory=list)  # rows(T) on the mapped state
+    min_load: list[float] = field(default_factory=list)      # min F_z / F_z,static
     t_lift: float = -1.0
     t_trigger: float = -1.0
     peak: float = 0.0
     min_load_fraction: float = 1.0
-    steer_stats: dict = field(default_factory=dict)
+    steer_stats: dict[str, Any] = field(default_factory=dict)
     ended: str = "duration"   # or "lift", "after-lift", "diverged"
     dev_peak: float = 0.0     # MPC: largest |command - driver|, rad
     fallbacks: int = 0        # MPC: decisions that fell back
@@ -31,28 +32,29 @@ class MbResult:
 class MbRunner:
     """The multibody model under the library's guard and preview rows."""
 
-    def __init__(self, v: z.Vehicle, params=None, speed=SPEED, bank=BANK, dt=DT,
-                 rate_limit=True, mpc_kw=None):
+    def __init__(self, v: z.Vehicle, params: Any = None, speed: float = SPEED,
+                 bank: float = BANK, dt: float = DT, rate_limit: bool = True,
+                 mpc_kw: dict[str, float] | None = None):
         self.v, self.speed, self.bank, self.dt = v, speed, bank, dt
         self.mpc_kw = mpc_kw or {}      # zmp_mpc_config fields for STRATEGY_MPC
-        self.params = params if params is not None else mb.bridge.load_params(3)
+        self.params = params if params is not None else bridge.load_params(3)
         self.rate_limit = rate_limit
         self.model = z.build_model(v, speed, z.MODEL_ROLL)
         self.rows_now = z.preview_rows(self.model, 0.0)
-        self._rows = {}
+        self._rows: dict[float, z.Rows] = {}
         self.inv_ht = 1.0 / self.model.half_track
 
-    def rows(self, T):
+    def rows(self, T: float) -> z.Rows:
         key = round(T, 6)
         if key not in self._rows:
             self._rows[key] = z.preview_rows(self.model, T)
         return self._rows[key]
 
-    def vehicle(self):
+    def vehicle(self) -> mb.MultibodyVehicle:
         return mb.MultibodyVehicle(self.params, speed=self.speed, dt=self.dt,
                                    bank=self.bank, rate_limit=self.rate_limit)
 
-    def guard(self, prof, strategy):
+    def guard(self, prof: z.Profile, strategy: int) -> z.GuardLogic:
         gc = z.GuardLogic.default_config()
         gc.strategy = strategy
         gc.threshold = gc.warn = 1.0
@@ -61,9 +63,10 @@ class MbRunner:
         gc.rest, gc.latch = 0.0, 1
         return z.GuardLogic(gc)
 
-    def run(self, prof, strategy=z.STRATEGY_NONE, preview=0.0, duration=None,
-            stop_at_lift=False, record=True, start=None, after_lift=0.5,
-            guard_cfg=None) -> MbResult:
+    def run(self, prof: z.Profile, strategy: int = z.STRATEGY_NONE, preview: float = 0.0,
+            duration: float | None = None, stop_at_lift: bool = False, record: bool = True,
+            start: tuple[int, mb.MultibodyVehicle] | None = None, after_lift: float = 0.5,
+            guard_cfg: z.GuardConfig | None = None) -> MbResult:
         """zmp_simulate's loop with the multibody vehicle as the plant.
         start = (k, MultibodyVehicle) resumes a run at sample k.  The model
         has no lift-off (a lifted tire's force goes negative), so a run ends
@@ -84,11 +87,12 @@ class MbRunner:
             g.attach_mpc(self.v, self.speed, z.mpc_config(
                 horizon=max(1, round(preview / MPC_STEP)), period=dt, **self.mpc_kw))
 
-        def drive(k):
+        def drive(k: int) -> tuple[float, float, float]:
             return z.profile_eval(prof, k * dt), self.speed, self.bank
         return self._loop(drive, n, g, preview, stop_at_lift, record, start, after_lift)
 
-    def run_series(self, series, guard_cfg, preview, record=True) -> MbResult:
+    def run_series(self, series: Sequence[tuple[float, float, float]], guard_cfg: z.GuardConfig,
+                   preview: float, record: bool = True) -> MbResult:
         """The multibody vehicle playing a sampled series [(steer, speed,
         bank)] under the library's guard: its speed hold follows each
         sample's speed, its road-plane gravity each sample's bank, and the
@@ -97,7 +101,9 @@ class MbRunner:
         return self._loop(lambda k: series[min(k, len(series) - 1)], len(series),
                           z.GuardLogic(guard_cfg), preview, False, record, None, 0.5)
 
-    def _loop(self, drive, n, g, preview, stop_at_lift, record, start, after_lift) -> MbResult:
+    def _loop(self, drive: Callable[[int], tuple[float, float, float]], n: int, g: z.GuardLogic,
+              preview: float, stop_at_lift: bool, record: bool,
+              start: tuple[int, mb.MultibodyVehicle] | None, after_lift: float) -> MbResult:
         dt = self.dt
         k0, veh = start if start is not None else (0, self.vehicle())
         rows_p = self.rows(preview)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import sys
+from typing import Any, TextIO
 
 from .. import lib as z
 from .. import mb
@@ -10,7 +11,7 @@ from .rows import fmt
 from .settings import DT
 
 
-def script_compare(v, path: str, rate_limit: bool = True) -> dict:
+def script_compare(v: z.Vehicle, path: str, rate_limit: bool = True) -> dict[str, Any]:
     """A manoeuvre script on both models: its series (compiled on the linear
     roll model of v, the driver's loop included) played by the linear model
     and by the multibody vehicle, without and with the script's guard."""
@@ -42,7 +43,7 @@ def script_compare(v, path: str, rate_limit: bool = True) -> dict:
 
 
 
-def print_script_compare(r: dict, f=sys.stdout) -> None:
+def print_script_compare(r: dict[str, Any], f: TextIO = sys.stdout) -> None:
     print(f"script {r['script']} ({r['samples']} samples): linear roll model vs CommonRoad "
           f"multibody, both playing the script's series", file=f)
     print(f"{'run':12} {'lin peak':>9} {'lin lift':>9} {'lin trig':>9} {'mb peak':>9} "

@@ -4,17 +4,18 @@ from __future__ import annotations
 
 import math
 import sys
+from typing import TextIO
 
 from .. import lib as z
 from .linear import LinearSearch, linear_run
 from .maneuver import Maneuver
 from .mb_search import mb_min_preview
 from .multibody import MbRunner
-from .rows import fmt
+from .rows import Row, fmt
 
 
-def compare(v, runner: MbRunner, m: Maneuver, with_preview=True, lin_search=None,
-            lag_search=None) -> dict:
+def compare(v: z.Vehicle, runner: MbRunner, m: Maneuver, with_preview: bool = True,
+            lin_search: z.Search | None = None, lag_search: z.Search | None = None) -> Row:
     rate = runner.params.steering.v_max
     prof = m.profile(rate)
     lin = linear_run(v, prof, speed=runner.speed, bank=runner.bank, dt=runner.dt)
@@ -54,7 +55,7 @@ def compare(v, runner: MbRunner, m: Maneuver, with_preview=True, lin_search=None
 
 
 
-def print_table(rows, out=sys.stdout):
+def print_table(rows: list[Row], out: TextIO = sys.stdout) -> None:
     hdr = ("manoeuvre", "t_lift lin", "t_lift mb", "mb-lin", "yzmp lin@mb",
            "yzmp mb@lift", "Tmin lin", "Tmin mb", "Tmin lag", "clip")
     print("%-26s %10s %10s %7s %11s %12s %8s %8s %8s %5s" % hdr, file=out)

@@ -3,13 +3,16 @@ both models (the paper's Fig. 6 style)."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 from .. import lib as z
 from .linear import linear_run
 from .maneuver import Maneuver
+from .multibody import MbRunner
 
 
-def draw_trace(v, runner, m: Maneuver, preview, path):
+def draw_trace(v: z.Vehicle, runner: MbRunner, m: Maneuver, preview: float,
+               path: str | Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

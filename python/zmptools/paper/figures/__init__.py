@@ -4,6 +4,7 @@ package imports pyplot."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any, Callable, cast
 
 import matplotlib
 
@@ -28,11 +29,11 @@ from .style import STYLE  # noqa: E402
 
 def make_figures(d: Data, out: Path, dpi: int = 150) -> dict[str, str]:
     """Every figure into OUT; returns figure key -> file name."""
-    plt.rcParams.update(STYLE)
+    plt.rcParams.update(cast(Any, STYLE))   # keys the stubs list as literals
     plt.rcParams["figure.dpi"] = dpi
-    figs = {}
+    figs: dict[str, str] = {}
 
-    def save(key, fname, fn, *args):
+    def save(key: str, fname: str, fn: Callable[..., None], *args: Any) -> None:
         fn(*args, out / fname)
         figs[key] = fname
 

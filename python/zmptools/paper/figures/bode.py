@@ -8,8 +8,10 @@ import numpy as np
 
 from .style import skid_line
 
+from ..csvdata import Cols
 
-def fig_bode(cols: dict, preview: float, path: Path) -> None:
+
+def fig_bode(cols: Cols, preview: float, path: Path) -> None:
     """Fig. 9: frequency response from steering to current and previewed yZMP."""
     fig, (am, ap) = plt.subplots(2, 1, figsize=(5.6, 4.6), sharex=True)
     f = cols["freq_hz"]

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.contour import QuadContourSet
 
 from ..csvdata import Grid
 from .style import skid_line
@@ -36,7 +38,7 @@ def _fill_nearest(z: np.ndarray, where: np.ndarray) -> np.ndarray:
     return out
 
 
-def draw_contour(ax, g: Grid, levels: np.ndarray):
+def draw_contour(ax: Axes, g: Grid, levels: np.ndarray) -> QuadContourSet | None:
     """Filled contours of the min preview; the no-rollover zone grey and
     hatched, bounded where the uncorrected peak |yZMP| crosses 1 (interpolated
     like the contours, so no white seam between the two); not-preventable

@@ -2,12 +2,15 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..csvdata import Cols
 
-def fig_moose(on: dict, off: dict, lanes: list, path: Path) -> None:
+
+def fig_moose(on: Cols, off: Cols, lanes: list[Any], path: Path) -> None:
     """The moose test with and without zmpd's correction: (a) the path
     through the ISO 3888-2 gates, (b) the current yZMP."""
     fig, (a, b) = plt.subplots(2, 1, figsize=(7.5, 5.2))

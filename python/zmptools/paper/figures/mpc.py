@@ -6,10 +6,10 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..csvdata import Grid
+from ..csvdata import Cols, Grid
 
 
-def fig_mpc(cmp: dict, horizon: Grid, path: Path) -> None:
+def fig_mpc(cmp: Cols, horizon: Grid, path: Path) -> None:
     """MPC against correction #1 at the same preview: (a) RMS deviation from
     the driver's steering, ratio MPC / #1 per cell; (b) the distributions of
     that ratio and of the peak deviation's; (c) the fewest MPC horizon steps

@@ -9,8 +9,10 @@ import numpy as np
 
 from ..scenario import BAND, EXAMPLE
 
+from ..csvdata import Cols
 
-def fig_peaks(cols: dict, min_preview: float, maneuver: int, sides: dict | None, side: int,
+
+def fig_peaks(cols: Cols, min_preview: float, maneuver: int, sides: Cols | None, side: int,
               path: Path) -> None:
     """Figs. 5 / 11: peak |current yZMP| against preview, and the peak on
     each side, which shows which lift the preview has to prevent."""

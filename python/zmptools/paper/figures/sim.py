@@ -8,8 +8,10 @@ import numpy as np
 
 from ..scenario import EXAMPLE
 
+from ..csvdata import Cols
 
-def fig_sim(on: dict, off: dict, preview: float, maneuver: int, path: Path) -> None:
+
+def fig_sim(on: Cols, off: Cols, preview: float, maneuver: int, path: Path) -> None:
     """Figs. 6 / 12: yZMP now and previewed (a) with and (b) without correction."""
     fig, axes = plt.subplots(2, 2, figsize=(8, 4.8), sharex=True,
                              gridspec_kw={"height_ratios": [2.2, 1]})

@@ -8,8 +8,10 @@ import numpy as np
 
 from ..scenario import SPEED_CASE
 
+from ..csvdata import Cols
 
-def fig_speed(nolag: dict, lag: dict, path: Path) -> None:
+
+def fig_speed(nolag: Cols, lag: Cols, path: Path) -> None:
     """Fig. 15: min preview against speed, with and without tire lag."""
     fig, ax = plt.subplots(figsize=(5.2, 3.4))
     for k, (cols, label, style) in enumerate(((nolag, "roll model", "o-"),

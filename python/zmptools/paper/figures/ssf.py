@@ -6,11 +6,11 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 
-from ..csvdata import point_preview
+from ..csvdata import Cols, point_preview
 from ..scenario import SPEED_CASE, WORST
 
 
-def fig_ssf(ssf: dict, path: Path) -> None:
+def fig_ssf(ssf: dict[str, tuple[float, Cols]], path: Path) -> None:
     """Fig. 17: min preview against SSF for the three CG heights."""
     fig, ax = plt.subplots(figsize=(5.2, 3.4))
     names = sorted(ssf, key=lambda v: ssf[v][0])

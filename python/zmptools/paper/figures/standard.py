@@ -9,8 +9,10 @@ import numpy as np
 from ..scenario import STANDARD_CASE
 from .contours import preview_levels
 
+from ..csvdata import Grid
 
-def fig_standard(grids: dict, path: Path) -> None:
+
+def fig_standard(grids: dict[str, Grid], path: Path) -> None:
     """Minimum preview over amplitude x speed for the two standard tests,
     correction #1: no-rollover cells grey, not-preventable crosses."""
     fig, axes = plt.subplots(1, 2, figsize=(10.4, 4.0), sharey=True)

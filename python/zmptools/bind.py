@@ -13,6 +13,7 @@ import math
 import re
 import sys
 from dataclasses import dataclass, field
+from typing import Sequence
 
 EPILOG = """\
 Arguments can come from a file: zmp-bind @vehicle.args -o vehicle.bind.ini
@@ -495,7 +496,7 @@ def make_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     ap = make_parser()
     a = ap.parse_args(argv)
     try:

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass
+from typing import Sequence
 
 from . import cli
 
@@ -133,11 +134,11 @@ def to_ini(p, vehicle_id: int) -> str:
     return "\n".join(out) + "\n"
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     return cli.guard("zmp-bridge", _main, argv)
 
 
-def _main(argv) -> int:
+def _main(argv: Sequence[str] | None) -> int:
     ap = cli.Parser(
         prog="zmp-bridge",
         description="Write a roll-model vehicle INI from a CommonRoad parameter set.",

@@ -14,6 +14,10 @@ import math
 import os
 import sys
 from pathlib import Path
+from typing import IO, TYPE_CHECKING, Any, Callable, Iterator, NoReturn
+
+if TYPE_CHECKING:
+    import can
 
 USAGE_ERROR = 2
 
@@ -25,7 +29,7 @@ class InputError(Exception):
 class Parser(argparse.ArgumentParser):
     """argparse with one-line errors ("prog: argument --x: ...") and exit 2."""
 
-    def error(self, message: str):
+    def error(self, message: str) -> NoReturn:
         self.exit(USAGE_ERROR, f"{self.prog}: {message} (try --help)\n")
 
 
@@ -34,7 +38,7 @@ def _fmt(x: float) -> str:
 
 
 def number(lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
-           hi_open: bool = False, integer: bool = False):
+           hi_open: bool = False, integer: bool = False) -> Callable[[str], float]:
     """An argparse type: a finite number (an integer if asked) in the range
     lo..hi, either end open or absent.  The message gives the range."""
     lb = "(" if lo_open else "["
@@ -42,7 +46,8 @@ def number(lo: float | None = None, hi: float | None = None, *, lo_open: bool = 
     span = f"{lb}{'-inf' if lo is None else _fmt(lo)}, {'inf' if hi is None else _fmt(hi)}{rb}"
     what = "an integer" if integer else "a finite number"
 
-    def parse(s: str):
+    def parse(s: str) -> float:
+        x: float
         try:
             x = int(s, 10) if integer else float(s)
         except ValueError:
@@ -94,20 +99,20 @@ def input_path(s: str) -> str:
 class _CountingLines:
     """A text file whose lines are counted as a reader takes them."""
 
-    def __init__(self, f):
+    def __init__(self, f: IO[str]):
         self.f = f
         self.line = 0
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[str]:
         for text in self.f:
             self.line += 1
             yield text
 
-    def __getattr__(self, name):
+    def __getattr__(self, name: str) -> Any:
         return getattr(self.f, name)
 
 
-def read_log(path: str):
+def read_log(path: str) -> Iterator[can.Message]:
     """The messages of a CAN log (format by extension, python-can's readers);
     a bad record raises InputError naming the file, and for a candump -L
     .log the line."""
@@ -120,7 +125,7 @@ def read_log(path: str):
         lines = _CountingLines(f)
         try:
             reader = can.CanutilsLogReader(lines)
-            reader.file = lines
+            reader.file = lines  # type: ignore[assignment]  # a text file that counts its lines
             try:
                 yield from reader
             except UnicodeDecodeError:
@@ -144,7 +149,7 @@ def read_log(path: str):
                          f"{Path(path).suffix or 'log'} file ({type(e).__name__}: {e})") from None
 
 
-def guard(prog: str, fn, *args) -> int:
+def guard(prog: str, fn: Callable[..., int], *args: Any) -> int:
     """Run main's body; a bad file or value ends as one line and exit 2."""
     try:
         return fn(*args)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import Sequence
 
 import can
 
@@ -37,7 +38,7 @@ def candump_line(m: can.Message, channel: str) -> str:
     return f"({us // 1000000:010d}.{us % 1000000:06d}) {channel or 'can0'} {ident}#{body}\n"
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="zmp-convert", description=__doc__.splitlines()[0],
                                  epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("input", help="log file; the format follows the extension")

@@ -4,6 +4,7 @@ checked the way zmpd checks them."""
 from __future__ import annotations
 
 import sys
+from typing import Sequence
 
 
 from . import cli
@@ -29,11 +30,11 @@ def describe(codec: Codec, fid: int, data: bytes) -> str:
     return f"{name} #{counter_of(data)}{flags}{secured} {vals}"
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     return cli.guard("zmp-decode", _main, argv)
 
 
-def _main(argv) -> int:
+def _main(argv: Sequence[str] | None) -> int:
     ap = cli.Parser(prog="zmp-decode", description=__doc__.splitlines()[0])
     ap.add_argument("file", type=cli.input_path,
                     help="log file (format by extension; candump -L for .log)")

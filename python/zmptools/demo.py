@@ -14,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 from types import SimpleNamespace
+from typing import Sequence
 
 from . import lib as z
 from . import plant
@@ -48,7 +49,7 @@ def start_zmpd(zmpd: str, iface: str, horizon: float, ini: Path, log: Path):
     return p, f
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="zmp-demo", description=__doc__.splitlines()[0])
     ap.add_argument("--zmpd", required=True)
     ap.add_argument("-i", "--iface", default=os.environ.get("ZMP_VCAN_IFACE", "vcan0"))

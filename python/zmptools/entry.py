@@ -22,7 +22,8 @@ def _install_hint(module: str) -> str:
 def _run(prog: str, module: str) -> int:
     try:
         main = importlib.import_module(f"zmptools.{module}").main
-        return main()
+        rc: int = main()
+        return rc
     except ModuleNotFoundError as e:
         print(f"{prog}: missing Python module '{e.name}': {_install_hint(e.name or '')}",
               file=sys.stderr)

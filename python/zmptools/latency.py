@@ -26,6 +26,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Sequence
 
 from .dbc import Codec, counter_of
 from .lib import default_vehicle_path
@@ -220,7 +221,7 @@ def stop(p):
         p.kill()
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="zmp-latency", description=__doc__.splitlines()[0])
     ap.add_argument("-i", "--iface", default=os.environ.get("ZMP_VCAN_IFACE", "vcan0"))
     ap.add_argument("--zmpd", required=True)

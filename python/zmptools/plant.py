@@ -26,6 +26,7 @@ import csv
 import sys
 import time
 from dataclasses import dataclass, field
+from typing import Sequence
 
 from . import cli
 from . import lib as z
@@ -362,11 +363,11 @@ def _take(out: Run, r, ecu: SteeringEcu, t: float, last_status):
     return last_status
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     return cli.guard("zmp-plant", _main, argv)
 
 
-def _main(argv) -> int:
+def _main(argv: Sequence[str] | None) -> int:
     ap = cli.Parser(prog="zmp-plant", description=__doc__.split("\n\n")[0],
                                  epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("-i", "--iface", default="vcan0", help="CAN interface (default vcan0)")

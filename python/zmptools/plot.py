@@ -16,6 +16,7 @@ import csv
 import math
 import sys
 from dataclasses import dataclass, field
+from typing import Sequence
 
 from . import cli
 
@@ -286,11 +287,11 @@ def plot(runs: list[tuple[str, Run]], out: str, title: str = "") -> list[str]:
     return names
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     return cli.guard("zmp-plot", _main, argv)
 
 
-def _main(argv) -> int:
+def _main(argv: Sequence[str] | None) -> int:
     ap = cli.Parser(prog="zmp-plot", description=__doc__.splitlines()[0],
                     epilog=__doc__.split("\n\n", 1)[1],
                     formatter_class=argparse.RawDescriptionHelpFormatter)

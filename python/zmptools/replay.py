@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import Sequence
 
 import can
 
@@ -162,11 +163,11 @@ def signed(frames, signer):
         yield t, fid, data
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     return cli.guard("zmp-replay", _main, argv)
 
 
-def _main(argv) -> int:
+def _main(argv: Sequence[str] | None) -> int:
     ap = cli.Parser(prog="zmp-replay", description=__doc__.splitlines()[0],
                                  epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("-i", "--iface", help="send in real time on this SocketCAN interface")

@@ -21,6 +21,7 @@ import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Sequence
 
 from . import lib as z
 
@@ -783,7 +784,7 @@ def closed_loop(s: Script, correction: bool = True) -> LoopRun:
     return out
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="zmp-script",
                                  description="Compile a manoeuvre script (docs/scenarios.md) "
                                              "to the sampled series zmp sim --input plays.")

@@ -11,6 +11,7 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
+from typing import Sequence
 
 
 def fmt(v, spec=".2f", none="-"):
@@ -79,7 +80,7 @@ def previews(cli: str, vehicle: str, scripts: list[Path]) -> str:
     return "\n".join(out) + "\n"
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["previews"] and len(argv) >= 4:
         try:

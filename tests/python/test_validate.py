@@ -215,3 +215,18 @@ def test_zmpd_defaults_keep_the_multibody_tires_loaded(runner, vehicle):
         assert row["driver_lift"]
         assert not row["return_lift"] and not row["mpc_lift"]
         assert row["return_min_load"] > 0.08 and row["mpc_min_load"] > 0.08
+
+
+def test_script_compare_through_the_command_line(capsys):
+    """zmp-validate --script: the fishhook script on both models, through
+    main() (the split into modules once broke its import): the driver alone
+    lifts a wheel on both, the script's guard prevents it on both."""
+    import json
+    from zmptools.validate import main
+    assert main(["--vehicle", str(VANAGON), "--script", str(ROOT / "scenarios" / "fishhook.toml"),
+                 "--format", "json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["script"] == "fishhook"
+    assert r["uncorrected"]["lin_t_lift"] >= 0 and r["uncorrected"]["mb_t_lift"] >= 0
+    assert r["corrected"]["lin_t_lift"] < 0 and r["corrected"]["mb_t_lift"] < 0
+    assert r["corrected"]["mb_min_load"] > mb.LIFT_FRACTION

@@ -264,6 +264,9 @@ def lib() -> ctypes.CDLL:
         "zmp_stepper_set_speed": (_I, [ctypes.c_void_p, _D]),
         "zmp_stepper_yzmp": (None, [ctypes.c_void_p, P(_D), _D * NU, P(_D), P(_D)]),
         "zmp_stepper_step": (None, [ctypes.c_void_p, P(_D), _D * NU, P(_D)]),
+        "zmp_stepper_add_yaw_moment": (_I, [ctypes.c_void_p]),
+        "zmp_stepper_yzmp_mz": (None, [ctypes.c_void_p, P(_D), _D * NU, _D, P(_D), P(_D)]),
+        "zmp_stepper_step_mz": (None, [ctypes.c_void_p, P(_D), _D * NU, _D, P(_D)]),
     }
     for name, (res, args) in protos.items():
         f = getattr(L, name)
@@ -620,6 +623,21 @@ class Stepper:
 
     def step(self, x, u) -> list[float]:
         lib().zmp_stepper_step(self._mem, self._load(x), (_D * NU)(*u), self._xn)
+        return list(self._xn[:self.nx])
+
+    def add_yaw_moment(self) -> None:
+        """Braking: the yaw moment as a third input (zmp_stepper_add_yaw_moment)."""
+        _check(lib().zmp_stepper_add_yaw_moment(self._mem), "zmp_stepper_add_yaw_moment")
+
+    def yzmp_mz(self, x, u, mz: float) -> tuple[float, float]:
+        """yzmp() with the yaw moment mz (N m) held as well."""
+        a, b = _D(), _D()
+        lib().zmp_stepper_yzmp_mz(self._mem, self._load(x), (_D * NU)(*u), mz, ctypes.byref(a),
+                                  ctypes.byref(b))
+        return a.value, b.value
+
+    def step_mz(self, x, u, mz: float) -> list[float]:
+        lib().zmp_stepper_step_mz(self._mem, self._load(x), (_D * NU)(*u), mz, self._xn)
         return list(self._xn[:self.nx])
 
 

@@ -11,7 +11,12 @@ feeds it, and reads it out in the linear roll model's terms:
     three sets).  Every clipped step is counted, and the largest rate asked
     for and the largest angle error are kept (SteerStats).
   - speed: held by a proportional acceleration command; the linear model's
-    U is constant.
+    U is constant.  Braking (set_brake): a brake torque F_b R_w on one wheel's
+    spin, added to the package's right-hand side for that wheel alone (its
+    own acceleration input brakes both sides alike, so it cannot make a yaw
+    moment); the tire model then turns the slip into F_x and, by its combined
+    slip, less F_y.  From the first brake on the speed hold is off (the
+    driver coasts), as the linear model's speed only falls by F_b / m.
   - bank: the model has none.  A bank phi_t is emulated as the road-plane
     component of gravity: +g sin(phi_t) on the lateral acceleration of the
     sprung mass and of both axles, and g cos(phi_t) instead of g on their
@@ -48,6 +53,7 @@ G = bridge.G
 S_DELTA, S_U, S_PSI, S_R = 2, 3, 4, 5
 S_PHI, S_PHIDOT, S_V = 6, 7, 10
 S_PHI_F, S_ZU_F, S_PHI_R, S_ZU_R = 13, 16, 18, 21
+S_OMEGA = 23                # wheel spin LF, RF, LR, RR: 23..26
 LAT_ACC = (10, 15, 20)      # d/dt of the three lateral velocities
 VERT_ACC = (12, 17, 22)     # d/dt of the three vertical velocities
 
@@ -119,15 +125,28 @@ class MultibodyVehicle:
         self.stats = SteerStats()
         self._last_target = None
         self.t = 0.0
+        self.brake_wheel, self.brake_force, self.coasting = 0, 0.0, False
         key = (id(self.p), speed, dt)
         if key not in _settled:
             _settled[key] = self._settle()
         self.x, self.fz_static = list(_settled[key][0]), _settled[key][1]
         self.f_last = self._rhs(self.x, 0.0)
 
+    def set_brake(self, side: int, force: float) -> None:
+        """Brake force (N, >= 0) on one front wheel, held until changed.
+        side as zmp_brake_request's: +1 the linear model's left front wheel,
+        -1 its right, which are the package's LF (x[23]) and RF (x[24]):
+        braking RF alone from straight running yaws the package's vehicle to
+        r > 0 and yZMP < 0, against the turn a positive yZMP (negative
+        steering, r < 0) announces, as the linear model's right front wheel
+        does (tests/python/test_mb_brake.py)."""
+        self.brake_wheel = 0 if side > 0 else 1
+        self.brake_force = max(0.0, force)
+        self.coasting = self.coasting or self.brake_force > 0.0
+
     # -- integration -------------------------------------------------------
     def _rhs(self, x, rate):
-        acc = SPEED_GAIN * (self.speed - x[S_U])
+        acc = 0.0 if self.coasting else SPEED_GAIN * (self.speed - x[S_U])
         # The package clamps negative wheel speeds by writing into x: give it
         # a copy so RK4's stage states stay ours.
         f = vehicle_dynamics_mb(list(x), [rate, acc], self.p)
@@ -137,6 +156,8 @@ class MultibodyVehicle:
                 f[i] += sb
             for i in VERT_ACC:
                 f[i] -= cb
+        if self.brake_force > 0.0:
+            f[S_OMEGA + self.brake_wheel] -= self.brake_force * self.p.R_w / self.p.I_y_w
         return f
 
     def _rk4(self, rate):

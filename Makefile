@@ -50,7 +50,10 @@ ifeq ($(WERROR),1)
 WARN += -Werror
 endif
 
-ZMP_CFLAGS  := -std=c11 $(WARN) $(SAN_FLAGS) -Ilib
+# Every part sees libzmp's installed (public) headers only; the library's
+# private ones (lib/*.h) are for lib/ itself and for the unit tests, which
+# reach internals through libzmp.a (tests/unit/unit.mk).
+ZMP_CFLAGS  := -std=c11 $(WARN) $(SAN_FLAGS) -Ilib/include
 ZMP_LDFLAGS := $(SAN_FLAGS)
 ALL_CFLAGS   = $(CPPFLAGS) $(ZMP_CFLAGS) $(CFLAGS)
 ALL_LDFLAGS  = $(ZMP_LDFLAGS) $(LDFLAGS)

@@ -29,9 +29,9 @@ uninstall-cli:
 # libFuzzer target for the sampled-series reader of `zmp sim --input` and the
 # varying-speed simulation it feeds (clang), part of `make fuzz`.
 INPUT_FUZZ := build/fuzz/fuzz_input
-$(INPUT_FUZZ): tests/fuzz/fuzz_input.c cli/zmp_input.c cli/zmp_cli.h $(LIB_SRC) $(OSQP_SRC) lib/*.h
+$(INPUT_FUZZ): tests/fuzz/fuzz_input.c cli/zmp_input.c cli/zmp_cli.h $(LIB_SRC) $(OSQP_SRC) $(LIB_H)
 	@mkdir -p $(@D)
-	$(FUZZ_CC) -std=c11 -g -O1 $(FUZZ_SAN) -Ilib -Icli $(OSQP_INC) -I$(OSQP_GEN)/inc/private \
+	$(FUZZ_CC) -std=c11 -g -O1 $(FUZZ_SAN) -Ilib/include -Icli $(OSQP_INC) -I$(OSQP_GEN)/inc/private \
 	    -DZMP_SRCDIR=\"$(CURDIR)\" -o $@ tests/fuzz/fuzz_input.c cli/zmp_input.c \
 	    $(LIB_SRC) $(OSQP_SRC) $(INIH_LIBS) -lm
 

@@ -249,7 +249,7 @@ bind-vectors:
 # ---- fuzzing -----------------------------------------------------------------
 # FUZZ_CC, FUZZ_SAN and FUZZ_SECONDS: the top Makefile.
 FUZZ_DIR := build/fuzz
-FUZZ_FLAGS := -std=c11 -g -O1 $(FUZZ_SAN) -Ilib -Idaemon -Itests/daemon -I$(FUZZ_DIR)/gen
+FUZZ_FLAGS := -std=c11 -g -O1 $(FUZZ_SAN) -Ilib/include -Idaemon -Itests/daemon -I$(FUZZ_DIR)/gen
 FUZZ_TARGETS := fuzz_logline fuzz_frame fuzz_monitor fuzz_binding fuzz_config fuzz_secoc
 
 # The headers come with the source: frames.c includes both.

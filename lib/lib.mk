@@ -1,5 +1,9 @@
 # libzmp: static and shared library.
 LIB_SRC := $(wildcard lib/*.c)
+# lib/include/: the installed API (zmp.h with zmp_core.h and zmp_analysis.h);
+# lib/*.h: private to the library (docs/architecture.md says which and why).
+LIB_PUBLIC_H := lib/include/zmp.h lib/include/zmp_core.h lib/include/zmp_analysis.h
+LIB_H := $(LIB_PUBLIC_H) $(wildcard lib/*.h)
 LIB_OBJ := $(patsubst %.c,$(O)/obj/%.o,$(LIB_SRC))
 
 # The MPC strategy's QP solver, generated at build time by OSQP's code
@@ -18,7 +22,7 @@ OSQP_SRC := $(patsubst %,$(OSQP_GEN)/src/%.c,$(OSQP_NAMES)) \
             $(patsubst %,$(OSQP_GEN)/zmp_osqp%_workspace.c,$(OSQP_SLOTS))
 OSQP_OBJ := $(patsubst $(OSQP_GEN)/%.c,$(O)/obj/gen/osqp/%.o,$(OSQP_SRC))
 OSQP_INC := -I$(OSQP_GEN) -I$(OSQP_GEN)/inc/public
-OSQP_CFLAGS := -std=c11 $(SAN_FLAGS) $(OSQP_INC) -I$(OSQP_GEN)/inc/private
+OSQP_CFLAGS := -std=c11 $(SAN_FLAGS) $(OSQP_INC) -I$(OSQP_GEN)/inc/private -fvisibility=hidden
 LIB_OBJ += $(OSQP_OBJ)
 
 $(OSQP_STAMP): lib/mpc_codegen.py
@@ -30,12 +34,16 @@ $(OSQP_STAMP): lib/mpc_codegen.py
 $(OSQP_SRC): | $(OSQP_STAMP)
 	@test -f $@ || { echo "$@: not generated (osqp version?)"; exit 1; }
 
-$(O)/obj/gen/osqp/%.o: $(OSQP_GEN)/%.c $(OSQP_STAMP)
+# lib.mk: OSQP_CFLAGS (its visibility among them) are written here.
+$(O)/obj/gen/osqp/%.o: $(OSQP_GEN)/%.c $(OSQP_STAMP) lib/lib.mk
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) $(OSQP_CFLAGS) $(CFLAGS) -fPIC -MMD -MP -c -o $@ $<
 
 $(O)/obj/lib/mpc.o: $(OSQP_STAMP)
 $(O)/obj/lib/mpc.o: ZMP_CFLAGS += $(OSQP_INC)
+# libzmp.so exports what the headers mark ZMP_API and nothing else: the
+# private functions shared between lib/ files, and OSQP's, stay inside.
+$(filter $(O)/obj/lib/%,$(LIB_OBJ)): ZMP_CFLAGS += -fvisibility=hidden
 LIBZMP_A  := $(O)/lib/libzmp.a
 # The shared library: real file libzmp.so.VERSION, SONAME libzmp.so.0 (the
 # ABI, bumped on an incompatible change), libzmp.so for the linker.
@@ -48,9 +56,9 @@ ZMP_PC    := $(O)/lib/pkgconfig/zmp.pc
 
 # The public header carries the version for C users; VERSION is the one
 # place it is changed, and the build refuses a header that disagrees.
-ZMP_H_VERSION := $(shell sed -n 's/^\#define ZMP_VERSION "\(.*\)"/\1/p' lib/zmp.h)
+ZMP_H_VERSION := $(shell sed -n 's/^\#define ZMP_VERSION "\(.*\)"/\1/p' lib/include/zmp_core.h)
 ifneq ($(ZMP_H_VERSION),$(VERSION))
-$(error lib/zmp.h says ZMP_VERSION "$(ZMP_H_VERSION)" but VERSION says $(VERSION): change both)
+$(error lib/include/zmp_core.h says ZMP_VERSION "$(ZMP_H_VERSION)" but VERSION says $(VERSION): change both)
 endif
 
 BUILD_TARGETS += $(LIBZMP_A) $(LIBZMP_SO) $(ZMP_PC)
@@ -86,13 +94,13 @@ install-lib: $(LIBZMP_A) $(LIBZMP_SO) $(ZMP_PC)
 	install -m 755 $(O)/lib/$(LIBZMP_SOREAL) $(DESTDIR)$(LIBDIR)/
 	ln -sf $(LIBZMP_SOREAL) $(DESTDIR)$(LIBDIR)/$(LIBZMP_SONAME)
 	ln -sf $(LIBZMP_SONAME) $(DESTDIR)$(LIBDIR)/libzmp.so
-	install -m 644 lib/zmp.h lib/zmp_analysis.h $(DESTDIR)$(INCLUDEDIR)/zmp/
+	install -m 644 $(LIB_PUBLIC_H) $(DESTDIR)$(INCLUDEDIR)/zmp/
 	install -m 644 $(ZMP_PC) $(DESTDIR)$(LIBDIR)/pkgconfig/
 
 uninstall-lib:
 	rm -f $(DESTDIR)$(LIBDIR)/libzmp.a $(DESTDIR)$(LIBDIR)/$(LIBZMP_SOREAL) \
 	    $(DESTDIR)$(LIBDIR)/$(LIBZMP_SONAME) $(DESTDIR)$(LIBDIR)/libzmp.so \
-	    $(DESTDIR)$(INCLUDEDIR)/zmp/zmp.h $(DESTDIR)$(INCLUDEDIR)/zmp/zmp_analysis.h \
+	    $(patsubst lib/include/%,$(DESTDIR)$(INCLUDEDIR)/zmp/%,$(LIB_PUBLIC_H)) \
 	    $(DESTDIR)$(LIBDIR)/pkgconfig/zmp.pc
 	-rmdir $(DESTDIR)$(INCLUDEDIR)/zmp 2>/dev/null
 
@@ -100,9 +108,9 @@ uninstall-lib:
 # (lib/inifile.c, shared with zmpd.ini), part of `make fuzz` (FUZZ_CC,
 # FUZZ_SAN and FUZZ_SECONDS: the top Makefile).
 LIB_FUZZ := build/fuzz/fuzz_vehicle
-$(LIB_FUZZ): tests/fuzz/fuzz_vehicle.c $(LIB_SRC) $(OSQP_SRC) lib/*.h
+$(LIB_FUZZ): tests/fuzz/fuzz_vehicle.c $(LIB_SRC) $(OSQP_SRC) $(LIB_H)
 	@mkdir -p $(@D)
-	$(FUZZ_CC) -std=c11 -g -O1 $(FUZZ_SAN) -Ilib $(OSQP_INC) -I$(OSQP_GEN)/inc/private \
+	$(FUZZ_CC) -std=c11 -g -O1 $(FUZZ_SAN) -Ilib/include $(OSQP_INC) -I$(OSQP_GEN)/inc/private \
 	    -o $@ tests/fuzz/fuzz_vehicle.c $(LIB_SRC) $(OSQP_SRC) $(INIH_LIBS) -lm
 
 .PHONY: fuzz fuzz-vehicle

@@ -36,7 +36,7 @@ def version() -> str:
 def copy_data() -> None:
     """Refresh zmptools/data/ (git-ignored) and zmptools/VERSION from the tree
     before setuptools collects the package data."""
-    if not (ROOT / "lib" / "zmp.h").exists():
+    if not (ROOT / "lib" / "include" / "zmp.h").exists():
         return   # an sdist: the copies came with it
     shutil.copyfile(ROOT / "VERSION", PKG / "VERSION")
     dest = PKG / "data"
@@ -79,10 +79,12 @@ class BuildLibzmp(build_ext):
         osqp = sorted(gen.glob("src/*.c")) + sorted(gen.glob("zmp_osqp*_workspace.c"))
         sources = [str(ROOT / s) for s in ext.sources] + [str(p) for p in osqp]
         objs = self.compiler.compile(sources, output_dir=self.build_temp,
-                                     include_dirs=[str(ROOT / "lib"), str(gen),
+                                     include_dirs=[str(ROOT / "lib" / "include"), str(gen),
                                                    str(gen / "inc" / "public"),
                                                    str(gen / "inc" / "private")],
-                                     extra_postargs=["-std=c11", "-O2", "-fPIC"])
+                                     extra_postargs=["-std=c11", "-O2", "-fPIC",
+                                                     # exports only ZMP_API, as make's
+                                                     "-fvisibility=hidden"])
         out = self.get_ext_fullpath(ext.name)
         Path(out).parent.mkdir(parents=True, exist_ok=True)
         self.compiler.link_shared_object(objs, out, libraries=["inih", "m"],

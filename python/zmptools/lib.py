@@ -1,6 +1,6 @@
 """ctypes binding to libzmp: the one vehicle model the tools share with zmpd.
 
-The structs below mirror lib/zmp.h and lib/zmp_analysis.h field for field;
+The structs below mirror lib/include/zmp_core.h and zmp_analysis.h field for field;
 tests/python/test_lib.py checks their sizes against what the library
 computes.  Only what the tools use is bound.
 

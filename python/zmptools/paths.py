@@ -24,7 +24,7 @@ class MissingPiece(FileNotFoundError):
 def repo_root() -> Path | None:
     """The source tree this package sits in (python/zmptools/..), if any."""
     root = PACKAGE.parents[1]
-    return root if (root / "lib" / "zmp.h").exists() else None
+    return root if (root / "lib" / "include" / "zmp.h").exists() else None
 
 
 def data_candidates(kind: str, name: str) -> list[Path]:

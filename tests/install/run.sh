@@ -55,6 +55,10 @@ echo "   only /opt/zmp-a in $(find $D -type f | wc -l) installed files"
 echo "== real install into $A, a program built with pkg-config"
 m PREFIX=$A install
 m PREFIX=$A -q all || fail "make after install is not up to date"
+# The API's headers and none of the library's private ones (lib/*.h).
+hdrs=$(cd $A/include/zmp && ls | tr '\n' ' ')
+[ "$hdrs" = "$(cd lib/include && ls | tr '\n' ' ')" ] || fail "installed headers: $hdrs"
+bash tests/install/exports.sh $A/include/zmp $A/lib/libzmp.so
 cat > $work/prog.c <<'C'
 #include <stdio.h>
 #include <zmp.h>
@@ -66,7 +70,13 @@ int main(int argc, char **argv)
         fprintf(stderr, "%s\n", argc < 2 ? "usage" : err.message);
         return 1;
     }
-    printf("%s %s m=%g\n", ZMP_VERSION, v.name, v.m);
+    /* the analysis API too, through the shared library: the paper's case */
+    zmp_sim_config c;
+    zmp_sim_summary s;
+    zmp_sim_config_default(&c);
+    if (zmp_simulate(&v, &c, NULL, NULL, &s) != ZMP_OK)
+        return 1;
+    printf("%s %s m=%g peak=%.4f\n", ZMP_VERSION, v.name, v.m, s.peak_now);
     return 0;
 }
 C

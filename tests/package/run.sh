@@ -1,13 +1,16 @@
 #!/usr/bin/env bash
 # The packages, tried the way a user gets them:
 #   deb    dpkg-buildpackage -us -uc -b on a copy of the tree (no network;
-#          unit tests only), lintian, then inside the throw-away root of a
-#          tools/vcan-run VM: dpkg -i, zmpd --version, zmp info on the
-#          installed vehicle, the installed zmpd finding /etc/zmp/zmpd.ini,
-#          and the closed-loop demo against the installed zmpd and libzmp.
-#   wheel  the Python wheel built from python/, installed into a fresh venv
-#          outside the tree: zmp-replay -o x.log, zmp-decode x.log,
-#          zmp-plot x.log -o x.png, zmp-validate --help, there.
+#          unit tests only), lintian, libzmp0's exports against libzmp-dev's
+#          headers (tests/install/exports.sh), then inside the throw-away
+#          root of a tools/vcan-run VM: dpkg -i, zmpd --version, zmp info on
+#          the installed vehicle, the installed zmpd finding
+#          /etc/zmp/zmpd.ini, and the closed-loop demo against the installed
+#          zmpd and libzmp.
+#   wheel  the Python wheel built from python/ (its _libzmp.so's exports
+#          checked the same way), installed into a fresh venv outside the
+#          tree: zmp-replay -o x.log, zmp-decode x.log, zmp-plot x.log -o
+#          x.png, zmp-validate --help, there.
 # Usage: tests/package/run.sh [deb] [wheel]   (default both; .ci/run calls it)
 # Results (debs, lintian.txt, wheel, logs) in build/package/.
 set -euo pipefail
@@ -40,6 +43,10 @@ run_deb() {
     grep -v '^running with root' "$out/lintian.txt" | sed 's/^/   /'
     echo "   (each remaining tag is explained in docs/packaging.md)"
     if grep -q '^[EW]:' "$out/lintian.txt"; then fail "lintian errors or warnings above"; fi
+    step "libzmp0 + libzmp-dev: the headers they install, the symbols the library exports"
+    local root=$out/deb/root
+    for d in "$out"/deb/libzmp0_*.deb "$out"/deb/libzmp-dev_*.deb; do dpkg-deb -x "$d" "$root"; done
+    bash "$repo/tests/install/exports.sh" "$root/usr/include/zmp" "$(ls "$root"/usr/lib/*/libzmp.so.0)"
     step "dpkg -i inside a vcan-run VM (a throw-away overlay root), then the installed programs"
     tools/vcan-run --timeout 900 --boot-timeout 180 --results "$out/vm" --env ZMP_PACKAGE_DEMO_RUNS -- bash "$repo/tests/package/in-vm.sh" "$out/deb" \
         || fail "the installed packages (log above; $out/vm)"

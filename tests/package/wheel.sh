@@ -24,6 +24,9 @@ listing=$(python3 -m zipfile -l "$whl")
 for f in zmptools/py.typed zmptools/_libzmp.so zmptools/data/dbc/zmp.dbc zmptools/data/vehicles/gmc2500-1989.ini; do
     echo "$listing" | grep -q " *$f " || echo "$listing" | grep -q "^$f" || fail "$f not in the wheel"
 done
+# The bundled library exports the API of the tree's headers and nothing else.
+python3 -m zipfile -e "$whl" "$work/unpacked"
+bash "$repo/tests/install/exports.sh" "$repo/lib/include" "$work/unpacked/zmptools/_libzmp.so"
 
 python3 -m venv "$work/venv"
 "$work/venv/bin/pip" install -q "$whl" > "$out/install.log" 2>&1 || { tail -20 "$out/install.log"; fail "pip install"; }

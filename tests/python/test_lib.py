@@ -43,7 +43,7 @@ def c_layout(tmp_path_factory):
     lines.append("return 0; }")
     src.write_text("\n".join(lines))
     exe = d / "layout"
-    subprocess.run([cc, "-std=c11", f"-I{ROOT / 'lib'}", "-o", str(exe), str(src)], check=True)
+    subprocess.run([cc, "-std=c11", f"-I{ROOT / 'lib' / 'include'}", "-o", str(exe), str(src)], check=True)
     out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
     return dict(l.split() for l in out.splitlines())
 

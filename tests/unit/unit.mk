@@ -9,7 +9,10 @@ $(O)/tests/unit/%: $(O)/obj/tests/unit/%.o $(LIBZMP_A)
 	@mkdir -p $(@D)
 	$(CC) $(ALL_LDFLAGS) -o $@ $< $(LIBZMP_A) $(CHECK_LIBS) $(LIB_LIBS)
 
-$(O)/obj/tests/unit/%.o: ALL_CFLAGS += -Itests/data -DZMP_SRCDIR=\"$(CURDIR)\"
+# -Ilib: the unit tests may include the library's private headers
+# (internal.h, linalg.h) and link libzmp.a, whose internals they reach;
+# nothing else builds against them (libzmp.so exports only ZMP_API).
+$(O)/obj/tests/unit/%.o: ALL_CFLAGS += -Ilib -Itests/data -DZMP_SRCDIR=\"$(CURDIR)\"
 # Tests that count allocations (alloc_count.h): the observer's real-time
 # step, the vehicle parser.
 $(O)/tests/unit/test_observer $(O)/tests/unit/test_vehicle: \

@@ -1,10 +1,14 @@
 /*
- * zmp_analysis.h - steering profiles, the intervention guard, the state
- * observer, simulation and the minimum-preview search (paper section 4).
- * Included by zmp.h; not meant to be included alone.
+ * zmp_analysis.h - libzmp's analysis API: steering profiles, the
+ * intervention guard and the MPC strategy, the state observer, the model
+ * stepped at a varying speed, simulation and the minimum-preview search
+ * (paper section 4).  Self-contained: it builds on the model API of
+ * zmp_core.h, which it includes; zmp.h includes both.
  */
 #ifndef ZMP_ANALYSIS_H
 #define ZMP_ANALYSIS_H
+
+#include "zmp_core.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -33,15 +37,15 @@ typedef struct zmp_profile {
 
 /* Defaults for a kind: the paper's (-8.5 deg, 0.55 Hz) for the evasive
  * input, NHTSA/FMVSS timing for the others. */
-void zmp_profile_default(zmp_profile *p, zmp_profile_kind kind);
+ZMP_API void zmp_profile_default(zmp_profile *p, zmp_profile_kind kind);
 /* Driver steering at time t. */
-double zmp_profile_eval(const zmp_profile *p, double t);
+ZMP_API double zmp_profile_eval(const zmp_profile *p, double t);
 /* Time after which the profile stays constant. */
-double zmp_profile_end(const zmp_profile *p);
+ZMP_API double zmp_profile_end(const zmp_profile *p);
 
 /* Half-cosine blend from `from` at t0 to `to` at t0 + duration: the shape of
  * Eqs. (27) and (28). */
-double zmp_halfcos(double from, double to, double t0, double duration, double t);
+ZMP_API double zmp_halfcos(double from, double to, double t0, double duration, double t);
 
 /* ---- the intervention guard (used by the simulation and by zmpd) -------- */
 typedef enum zmp_strategy {
@@ -64,8 +68,8 @@ typedef enum zmp_strategy {
  * "counter-only", "mpc", "brake", "brake+steer") for every command line and
  * configuration file.  zmp_strategy_name gives "?" for an unknown value;
  * zmp_strategy_parse gives ZMP_E_INVAL (and leaves *out) for an unknown name. */
-const char *zmp_strategy_name(zmp_strategy s);
-int zmp_strategy_parse(const char *name, zmp_strategy *out);
+ZMP_API const char *zmp_strategy_name(zmp_strategy s);
+ZMP_API int zmp_strategy_parse(const char *name, zmp_strategy *out);
 
 typedef enum zmp_guard_state {
     ZMP_GUARD_DRIVER = 0,       /* driver steers; watching previewed yZMP */
@@ -137,35 +141,35 @@ typedef struct zmp_mpc {
     long iterations; /* summed over solves */
 } zmp_mpc;
 
-void zmp_mpc_config_default(zmp_mpc_config *c);
+ZMP_API void zmp_mpc_config_default(zmp_mpc_config *c);
 /* Claims one of the ZMP_MPC_SLOTS generated solvers (ZMP_E_BUSY when all
  * are taken; threads may each hold one).  ZMP_E_INVAL for a bad config. */
-int zmp_mpc_init(zmp_mpc *m, const zmp_mpc_config *c);
+ZMP_API int zmp_mpc_init(zmp_mpc *m, const zmp_mpc_config *c);
 /* Gives the solver back; safe on a zeroed or released struct. */
-void zmp_mpc_release(zmp_mpc *m);
+ZMP_API void zmp_mpc_release(zmp_mpc *m);
 /* The model at speed U: reduced discrete model at cfg.dt, the normalised
  * current-yZMP row (ZMP_ROW_LEN, as zmp_table_row_at gives it) and the bank
  * term h_sr / (T_r/2).  Writes the solver's matrices and refactors (no
  * allocation); call again when the speed changes. */
-int zmp_mpc_set_model(zmp_mpc *m, double U, int nr,
-                      double ad[ZMP_NR_MAX][ZMP_NR_MAX], /* read only (C11 has no */
-                      double bd[ZMP_NR_MAX][ZMP_NU],     /* const 2-D parameters) */
-                      const double row[ZMP_ROW_LEN], double h_bank_norm);
+ZMP_API int zmp_mpc_set_model(zmp_mpc *m, double U, int nr,
+                              double ad[ZMP_NR_MAX][ZMP_NR_MAX], /* read only (C11 has no */
+                              double bd[ZMP_NR_MAX][ZMP_NU],     /* const 2-D parameters) */
+                              const double row[ZMP_ROW_LEN], double h_bank_norm);
 /* The same built from a vehicle at speed U (model, exact ZOH at cfg.dt,
  * rows of Eq. 14): for simulations and tests, not the real-time path (it
  * takes a matrix exponential). */
-int zmp_mpc_set_vehicle(zmp_mpc *m, const zmp_vehicle *v, zmp_model_kind kind, double U);
+ZMP_API int zmp_mpc_set_vehicle(zmp_mpc *m, const zmp_vehicle *v, zmp_model_kind kind, double U);
 /* The same from a table with one horizon (0 s) and the discrete model at
  * cfg.dt; the solver is refactored only when U moved more than speed_tol
  * from the last model's speed.  ZMP_E_OUT_OF_TABLE beyond the grid. */
-int zmp_mpc_set_speed(zmp_mpc *m, const zmp_table *t, double U, double speed_tol);
+ZMP_API int zmp_mpc_set_speed(zmp_mpc *m, const zmp_table *t, double U, double speed_tol);
 /* One decision from the reduced state xr, the bank, the steering in effect
  * and the driver's.  overriding: the previous decision was not DRIVER (the
  * hand-back then respects the rate limit).  No allocation. */
-int zmp_mpc_step(zmp_mpc *m, const double *xr, double bank, double delta_now, double delta_driver,
-                 int overriding, zmp_mpc_result *out);
+ZMP_API int zmp_mpc_step(zmp_mpc *m, const double *xr, double bank, double delta_now,
+                         double delta_driver, int overriding, zmp_mpc_result *out);
 /* The last QP's whole plan, steering per step in rad (n <= ZMP_MPC_N). */
-int zmp_mpc_plan(const zmp_mpc *m, double *plan, int n);
+ZMP_API int zmp_mpc_plan(const zmp_mpc *m, double *plan, int n);
 
 typedef struct zmp_guard_config {
     zmp_strategy strategy;
@@ -236,18 +240,18 @@ typedef struct zmp_guard_input {
     double bank;      /* terrain bank, rad */
 } zmp_guard_input;
 
-void zmp_guard_config_default(zmp_guard_config *c);
+ZMP_API void zmp_guard_config_default(zmp_guard_config *c);
 /* ZMP_E_INVAL for a bad config, and for STRATEGY_BRAKE_STEER (not built). */
-int zmp_guard_init(zmp_guard *g, const zmp_guard_config *c);
+ZMP_API int zmp_guard_init(zmp_guard *g, const zmp_guard_config *c);
 /* The steering the guard puts on the road wheels at time t, given what the
  * driver asks for: the driver's value in DRIVER, the correction otherwise.
  * Pure: call it as often as needed (the daemon asks for t + one period). */
-double zmp_guard_command(const zmp_guard *g, double t, double driver_steer);
+ZMP_API double zmp_guard_command(const zmp_guard *g, double t, double driver_steer);
 /* One sample's decision at time t from the previewed normalised yZMP and the
  * steering in effect at t (the start value of a correction triggered now).
  * A correction decided here shapes zmp_guard_command() from t on. */
-int zmp_guard_step(zmp_guard *g, double t, double yzmp_preview_norm, double steer_now,
-                   zmp_guard_out *out);
+ZMP_API int zmp_guard_step(zmp_guard *g, double t, double yzmp_preview_norm, double steer_now,
+                           zmp_guard_out *out);
 /* What the guard asks of the brakes at time t (all zero when it does not
  * brake). */
 typedef struct zmp_brake_request {
@@ -268,17 +272,19 @@ typedef struct zmp_brake_request {
  * a left turn, r < 0) brakes the right front wheel (side -1, mz > 0), a
  * negative one the left (side +1, mz < 0); mz then opposes the yaw rate.
  * ZMP_E_INVAL for NULL arguments or a non-finite t. */
-int zmp_guard_brake(const zmp_guard *g, const zmp_vehicle *v, double t, zmp_brake_request *out);
+ZMP_API int zmp_guard_brake(const zmp_guard *g, const zmp_vehicle *v, double t,
+                            zmp_brake_request *out);
 
 /* Drop any correction and return to DRIVER (e.g. on degraded inputs). */
-void zmp_guard_reset(zmp_guard *g);
+ZMP_API void zmp_guard_reset(zmp_guard *g);
 /* STRATEGY_MPC: the MPC (initialised, its model set) the guard asks; the
  * caller keeps it alive and its model current. */
-int zmp_guard_attach_mpc(zmp_guard *g, zmp_mpc *m);
+ZMP_API int zmp_guard_attach_mpc(zmp_guard *g, zmp_mpc *m);
 /* zmp_guard_step with the whole sample: every strategy goes through it.
  * MPC decides every cfg.period of the attached MPC (and holds its steering
  * in between); the others are zmp_guard_step(t, in->yp, in->steer_now). */
-int zmp_guard_step_input(zmp_guard *g, double t, const zmp_guard_input *in, zmp_guard_out *out);
+ZMP_API int zmp_guard_step_input(zmp_guard *g, double t, const zmp_guard_input *in,
+                                 zmp_guard_out *out);
 
 /* ---- steady-state Kalman observer on the reduced model ------------------ */
 /* Measurements: yaw rate, roll rate, the lateral accelerometer's specific
@@ -380,7 +386,7 @@ typedef struct zmp_observer {
 
 /* Defaults: 100 Hz, 5:45:0.5 m/s, all four sensors, the accelerometer on
  * the roll axis, and the noise of docs/observer.md. */
-void zmp_observer_config_default(zmp_observer_config *c);
+ZMP_API void zmp_observer_config_default(zmp_observer_config *c);
 /* ALLOCATES once: discrete model, Q_d and the steady-state gains of
  * cfg.sensors and of each observable subset at every speed node.
  * ZMP_E_INVAL for a bad config (dt, grid, noise not positive and finite,
@@ -388,16 +394,17 @@ void zmp_observer_config_default(zmp_observer_config *c);
  * ZMP_E_UNOBSERVABLE if cfg.sensors (0 included) does not observe the state,
  * ZMP_E_NOCONV if a Riccati iteration does not settle, or a
  * zmp_model_build()/linalg error; *out is untouched on error. */
-int zmp_observer_build(const zmp_vehicle *v, const zmp_observer_config *c, zmp_observer_gains *out);
+ZMP_API int zmp_observer_build(const zmp_vehicle *v, const zmp_observer_config *c,
+                               zmp_observer_gains *out);
 /* Frees and zeroes; safe on a zeroed, half-built or already freed struct. */
-void zmp_observer_free(zmp_observer_gains *g);
-void zmp_observer_reset(zmp_observer *o);
+ZMP_API void zmp_observer_free(zmp_observer_gains *g);
+ZMP_API void zmp_observer_reset(zmp_observer *o);
 /* 1 if the gains hold sensor set `sensors`, else 0. */
-int zmp_observer_usable(const zmp_observer_gains *g, unsigned sensors);
+ZMP_API int zmp_observer_usable(const zmp_observer_gains *g, unsigned sensors);
 /* The usable subset of `present` with the most sensors (ties: the one that
  * leaves the least unobserved variance at the middle node), 0 if none.
  * Worked out by the build: a table look-up, for every sample. */
-unsigned zmp_observer_select(const zmp_observer_gains *g, unsigned present);
+ZMP_API unsigned zmp_observer_select(const zmp_observer_gains *g, unsigned present);
 /* One IMU sample, one period dt after the previous call: predict with the
  * previous sample's input, x = Ad x + Bd u_prev, then correct with the
  * measurements of this sample, x += L_s (z - C x - D u) over the sensors in
@@ -407,8 +414,8 @@ unsigned zmp_observer_select(const zmp_observer_gains *g, unsigned present);
  * z, ZMP_E_UNOBSERVABLE (state untouched) when the gains have no set s.
  * A speed outside the grid is clamped to its nearest end: the update IS
  * done with that node and ZMP_E_OUT_OF_TABLE is returned as a warning. */
-int zmp_observer_step(const zmp_observer_gains *g, zmp_observer *o, double U,
-                      const double u[ZMP_NU], const double z[ZMP_NM], unsigned sensors);
+ZMP_API int zmp_observer_step(const zmp_observer_gains *g, zmp_observer *o, double U,
+                              const double u[ZMP_NU], const double z[ZMP_NM], unsigned sensors);
 
 /* What the sensors read, as rows over the full state of model m (any kind):
  * z = C x + D u, z = [r, phidot, f_y, phi].  f_y is the specific force of
@@ -416,8 +423,8 @@ int zmp_observer_step(const zmp_observer_gains *g, zmp_observer *o, double U,
  * zmp_observer_config, linearised: a_Gy + accel_x rdot + accel_z phiddot
  * - g (phi + phi_t).  phi is the roll angle relative to the road.  The
  * observer's output equation and the simulated sensors of the tools. */
-int zmp_sensor_rows(const zmp_model *m, double accel_x, double accel_z,
-                    double C[ZMP_NM][ZMP_NX_MAX], double D[ZMP_NM][ZMP_NU]);
+ZMP_API int zmp_sensor_rows(const zmp_model *m, double accel_x, double accel_z,
+                            double C[ZMP_NM][ZMP_NX_MAX], double D[ZMP_NM][ZMP_NU]);
 
 /* ---- the model stepped at a varying speed -------------------------------- */
 /* The discrete model (exact ZOH at dt) and the current and previewed yZMP
@@ -470,30 +477,31 @@ typedef struct zmp_stepper {
 
 /* The exact model at speed U0 for period dt and the preview horizon.
  * ZMP_E_INVAL for a bad argument, or a zmp_model_build()/linalg error. */
-int zmp_stepper_init(zmp_stepper *s, const zmp_vehicle *v, zmp_model_kind kind, double dt,
-                     double preview, double U0);
+ZMP_API int zmp_stepper_init(zmp_stepper *s, const zmp_vehicle *v, zmp_model_kind kind, double dt,
+                             double preview, double U0);
 /* Move to speed U (>= ZMP_SPEED_MIN, finite): builds at most the two nodes
  * around U the first time they are needed.  State untouched on error. */
-int zmp_stepper_set_speed(zmp_stepper *s, double U);
+ZMP_API int zmp_stepper_set_speed(zmp_stepper *s, double U);
 /* Normalised current and previewed yZMP at full state x, input u. */
-void zmp_stepper_yzmp(const zmp_stepper *s, const double *x, const double u[ZMP_NU], double *now,
-                      double *preview);
+ZMP_API void zmp_stepper_yzmp(const zmp_stepper *s, const double *x, const double u[ZMP_NU],
+                              double *now, double *preview);
 /* x+ = Ad x + Bd u over one period at the current speed (xn may not alias x). */
-void zmp_stepper_step(const zmp_stepper *s, const double *x, const double u[ZMP_NU], double *xn);
+ZMP_API void zmp_stepper_step(const zmp_stepper *s, const double *x, const double u[ZMP_NU],
+                              double *xn);
 /* Braking (docs/braking.md): the yaw moment of differential braking as a
  * third input, added by superposition (the moment model shares A and the
  * steering column).  Every node built from now on also carries the moment's
  * columns (one more ZOH and two more preview rows per node); the nodes
  * cached so far are rebuilt.  The speed itself falls through
  * zmp_stepper_set_speed.  Without it the stepper is what it always was. */
-int zmp_stepper_add_yaw_moment(zmp_stepper *s);
+ZMP_API int zmp_stepper_add_yaw_moment(zmp_stepper *s);
 /* zmp_stepper_yzmp and zmp_stepper_step with the yaw moment mz (N m, sign
  * of a positive r) held over the period as well; need
  * zmp_stepper_add_yaw_moment. */
-void zmp_stepper_yzmp_mz(const zmp_stepper *s, const double *x, const double u[ZMP_NU], double mz,
-                         double *now, double *preview);
-void zmp_stepper_step_mz(const zmp_stepper *s, const double *x, const double u[ZMP_NU], double mz,
-                         double *xn);
+ZMP_API void zmp_stepper_yzmp_mz(const zmp_stepper *s, const double *x, const double u[ZMP_NU],
+                                 double mz, double *now, double *preview);
+ZMP_API void zmp_stepper_step_mz(const zmp_stepper *s, const double *x, const double u[ZMP_NU],
+                                 double mz, double *xn);
 
 /* ---- simulation --------------------------------------------------------- */
 #ifndef ZMP_SIM_MAX_SAMPLES
@@ -570,12 +578,12 @@ typedef struct zmp_sim_summary {
     double t_brake;    /* time with a brake request in effect, s */
 } zmp_sim_summary;
 
-void zmp_scenario_default(zmp_scenario *s);
-void zmp_sim_config_default(zmp_sim_config *c);
+ZMP_API void zmp_scenario_default(zmp_scenario *s);
+ZMP_API void zmp_sim_config_default(zmp_sim_config *c);
 /* Simulate; the sink (may be NULL) sees every sample.  A sink returning
  * non-zero stops the run with that value. */
-int zmp_simulate(const zmp_vehicle *v, const zmp_sim_config *c, zmp_sim_sink sink, void *ctx,
-                 zmp_sim_summary *out);
+ZMP_API int zmp_simulate(const zmp_vehicle *v, const zmp_sim_config *c, zmp_sim_sink sink,
+                         void *ctx, zmp_sim_summary *out);
 
 /* One sample of a sampled input series (zmp sim --input, the scripts of
  * docs/scenarios.md): the driver's road-wheel angle, the speed and the
@@ -598,13 +606,14 @@ typedef struct zmp_series_config {
 
 /* Roll model, 10 ms, zero state, T = 0.33 s, the paper's correction #1
  * guard (latched, 1/(2 x 0.55 Hz) half-cosines, #2 mirrors the steering). */
-void zmp_series_config_default(zmp_series_config *c);
+ZMP_API void zmp_series_config_default(zmp_series_config *c);
 /* Simulate n samples of driver input in[] with the guard in the loop; the
  * model follows each sample's speed (zmp_stepper).  ZMP_E_INVAL for a bad
  * config or a non-finite or too-slow sample (summary untouched),
  * ZMP_E_TOO_LONG above 1e8 samples. */
-int zmp_simulate_series(const zmp_vehicle *v, const zmp_series_config *c, const zmp_input *in,
-                        long n, zmp_sim_sink sink, void *ctx, zmp_sim_summary *out);
+ZMP_API int zmp_simulate_series(const zmp_vehicle *v, const zmp_series_config *c,
+                                const zmp_input *in, long n, zmp_sim_sink sink, void *ctx,
+                                zmp_sim_summary *out);
 
 /* ---- minimum-preview search ---------------------------------------------- */
 typedef enum zmp_search_status {
@@ -650,27 +659,29 @@ typedef struct zmp_search_result {
 typedef struct zmp_search_ctx zmp_search_ctx;
 
 /* Bytes a zmp_search_ctx needs. */
-size_t zmp_search_size(void);
+ZMP_API size_t zmp_search_size(void);
 
-void zmp_search_config_default(zmp_search_config *c);
-int zmp_search_init(zmp_search_ctx *ctx, const zmp_vehicle *v, const zmp_scenario *s,
-                    const zmp_search_config *c);
+ZMP_API void zmp_search_config_default(zmp_search_config *c);
+ZMP_API int zmp_search_init(zmp_search_ctx *ctx, const zmp_vehicle *v, const zmp_scenario *s,
+                            const zmp_search_config *c);
 /* Previews on the initialised context's lattice (0, step, ... max). */
-int zmp_search_previews(const zmp_search_ctx *ctx, int *n);
+ZMP_API int zmp_search_previews(const zmp_search_ctx *ctx, int *n);
 /* One (amplitude rad, frequency Hz) cell of the configured profile kind
  * (zmp_profile_default of cfg.profile with A and f set). */
-int zmp_search_cell(zmp_search_ctx *ctx, double amplitude, double frequency,
-                    zmp_search_result *out);
+ZMP_API int zmp_search_cell(zmp_search_ctx *ctx, double amplitude, double frequency,
+                            zmp_search_result *out);
 /* The same for any driver profile (offset and start are the caller's; the
  * trim steering of an INITIAL_TRIM scenario is added to the offset). */
-int zmp_search_cell_profile(zmp_search_ctx *ctx, const zmp_profile *driver, zmp_search_result *out);
+ZMP_API int zmp_search_cell_profile(zmp_search_ctx *ctx, const zmp_profile *driver,
+                                    zmp_search_result *out);
 /* The paper's question asked of the MPC strategy: the fewest horizon steps
  * (of base->dt, 1..ZMP_MPC_N) for which the MPC keeps the peak |current
  * yZMP| below `accept`; min_preview is that horizon in s.  Full
  * simulations (zmp_simulate), a failing one stopped at the acceptance
  * level; the scan is upward like the paper's. */
-int zmp_search_mpc_cell(const zmp_vehicle *v, const zmp_scenario *s, const zmp_profile *driver,
-                        const zmp_mpc_config *base, double accept, zmp_search_result *out);
+ZMP_API int zmp_search_mpc_cell(const zmp_vehicle *v, const zmp_scenario *s,
+                                const zmp_profile *driver, const zmp_mpc_config *base,
+                                double accept, zmp_search_result *out);
 /* The paper's question asked of braking: the smallest preview (0, step, ...
  * max of sc) for which strategy brake, with the actuator, scenario, driver
  * and threshold of base, keeps the peak |current yZMP| below sc->accept.
@@ -678,13 +689,13 @@ int zmp_search_mpc_cell(const zmp_vehicle *v, const zmp_scenario *s, const zmp_p
  * a failing one stopped at the acceptance level; the scan is upward.
  * *at_min (may be NULL) gets the summary of the run at the minimum preview
  * (its speed_lost), zeroed unless FOUND. */
-int zmp_search_brake_cell(const zmp_vehicle *v, const zmp_sim_config *base,
-                          const zmp_search_config *sc, zmp_search_result *out,
-                          zmp_sim_summary *at_min);
+ZMP_API int zmp_search_brake_cell(const zmp_vehicle *v, const zmp_sim_config *base,
+                                  const zmp_search_config *sc, zmp_search_result *out,
+                                  zmp_sim_summary *at_min);
 /* Peak |normalised current yZMP| of the corrected run at each preview on
  * the lattice (Fig. 5); n_out previews from 0. */
-int zmp_search_peaks(zmp_search_ctx *ctx, double amplitude, double frequency, double *peaks,
-                     int n_out);
+ZMP_API int zmp_search_peaks(zmp_search_ctx *ctx, double amplitude, double frequency, double *peaks,
+                             int n_out);
 
 /* The minimum preview of a sampled input series (a script): the model at
  * each sample's speed, the guard c->guard (its strategy, threshold and
@@ -694,12 +705,13 @@ int zmp_search_peaks(zmp_search_ctx *ctx, double amplitude, double frequency, do
  * sc->method says (the peak is not monotonic in the preview on a general
  * script).  ZMP_E_INVAL for a bad argument or sample (as
  * zmp_simulate_series), ZMP_E_TOO_LONG for too many previews. */
-int zmp_search_series(const zmp_vehicle *v, const zmp_series_config *c, const zmp_input *in, long n,
-                      const zmp_search_config *sc, zmp_search_result *out);
+ZMP_API int zmp_search_series(const zmp_vehicle *v, const zmp_series_config *c, const zmp_input *in,
+                              long n, const zmp_search_config *sc, zmp_search_result *out);
 /* Peak |normalised current yZMP| of the series run with previews
  * 0, step, ..., (n_out - 1) step; peaks untouched on error. */
-int zmp_search_series_peaks(const zmp_vehicle *v, const zmp_series_config *c, const zmp_input *in,
-                            long n, double preview_step, double *peaks, int n_out);
+ZMP_API int zmp_search_series_peaks(const zmp_vehicle *v, const zmp_series_config *c,
+                                    const zmp_input *in, long n, double preview_step, double *peaks,
+                                    int n_out);
 
 #ifdef __cplusplus
 }

@@ -1,7 +1,10 @@
 /*
- * zmp.h - lateral zero-moment-point (yZMP) rollover prediction with preview.
+ * zmp_core.h - libzmp's model API: errors, vehicle files, the linear models,
+ * preview rows, the per-speed tables and their C export (the real-time path
+ * and what a target embedding tables needs).  Self-contained; zmp.h includes
+ * it with the analysis API (zmp_analysis.h), which builds on it.
  *
- * Implements Stankiewicz, Brown & Brennan, "Preview Horizon Analysis for
+ * libzmp implements Stankiewicz, Brown & Brennan, "Preview Horizon Analysis for
  * Vehicle Rollover Prevention Using the Zero-Moment Point", ASME JDSMC 137
  * (2015): the linear 3-DOF roll model with terrain bank as an input, the
  * current and previewed yZMP, and the minimum-preview analysis.
@@ -21,8 +24,8 @@
  *    with lag): lateral position y and heading psi never reach it.  The
  *    real-time path (tables, observer) works on that reduced state.
  */
-#ifndef ZMP_H
-#define ZMP_H
+#ifndef ZMP_CORE_H
+#define ZMP_CORE_H
 
 #include <stddef.h>
 #include <stdio.h> /* FILE, for zmp_codegen_c */
@@ -32,6 +35,15 @@ extern "C" {
 #endif
 
 #define ZMP_VERSION "0.1.0"
+
+/* Marks the library's API: libzmp is built with -fvisibility=hidden, so
+ * what is declared with ZMP_API in the installed headers is all that
+ * libzmp.so exports (tests/install/exports.sh checks both ways). */
+#if defined(__GNUC__) && __GNUC__ >= 4
+#define ZMP_API __attribute__((visibility("default")))
+#else
+#define ZMP_API
+#endif
 
 /* ---- sizes, fixed by the model --------------------------------------- */
 #define ZMP_NX 6     /* full state of the roll model (Eq. 3) */
@@ -71,12 +83,12 @@ typedef enum zmp_status {
     ZMP_STATUS_COUNT
 } zmp_status;
 
-const char *zmp_strerror(int status);
+ZMP_API const char *zmp_strerror(int status);
 
 /* sizeof of a public struct by its name ("zmp_vehicle", "zmp_sim_config",
  * ...), 0 for an unknown name: lets a binding in another language check
  * that its mirror of the layout is right before it passes one in. */
-size_t zmp_struct_size(const char *name);
+ZMP_API size_t zmp_struct_size(const char *name);
 
 /* Where and why a vehicle file was rejected.  line is 0 when the error
  * concerns the file as a whole (e.g. a missing key). */
@@ -95,8 +107,8 @@ typedef struct zmp_error {
 
 /* Fill *e (if not NULL) with "origin:line: key: what"; line 0 and key NULL
  * or "" leave their part out. */
-void zmp_error_set(zmp_error *e, int status, const char *origin, int line, const char *key,
-                   const char *fmt, ...)
+ZMP_API void zmp_error_set(zmp_error *e, int status, const char *origin, int line, const char *key,
+                           const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 6, 7)))
 #endif
@@ -104,7 +116,7 @@ void zmp_error_set(zmp_error *e, int status, const char *origin, int line, const
 /* ALLOCATES *text (NUL-terminated, free() it): the whole of a regular file
  * of at most max bytes.  ZMP_E_IO, with the file named in *err, for a
  * directory, device, pipe, a larger file or a read error. */
-int zmp_file_read(const char *path, size_t max, char **text, size_t *len, zmp_error *err);
+ZMP_API int zmp_file_read(const char *path, size_t max, char **text, size_t *len, zmp_error *err);
 /* Called for each key: return 0 to go on, or a zmp_status to stop (the
  * handler reports its own error). */
 typedef int (*zmp_ini_handler)(void *user, int line, const char *section, const char *key,
@@ -113,8 +125,8 @@ typedef int (*zmp_ini_handler)(void *user, int line, const char *section, const 
  * of a line or after a blank starts a comment; a line longer than inih's
  * buffer once its comment is cut is refused, never split.  Returns ZMP_OK,
  * the handler's status, or ZMP_E_SYNTAX with "origin:line: ..." in *err. */
-int zmp_ini_parse(const char *text, size_t len, const char *origin, zmp_ini_handler handler,
-                  void *user, zmp_error *err);
+ZMP_API int zmp_ini_parse(const char *text, size_t len, const char *origin, zmp_ini_handler handler,
+                          void *user, zmp_error *err);
 
 /* ---- vehicle parameters (Tables 1 and 2) ------------------------------ */
 typedef struct zmp_vehicle {
@@ -138,19 +150,19 @@ typedef struct zmp_vehicle {
  * that fails): load and validate an INI vehicle file (format:
  * vehicles/README.md).  On error fills *err (if not NULL) with the file,
  * line and key. */
-int zmp_vehicle_load(const char *path, zmp_vehicle *out, zmp_error *err);
+ZMP_API int zmp_vehicle_load(const char *path, zmp_vehicle *out, zmp_error *err);
 /* The same from text in memory, without allocating; origin names it in
  * messages. */
-int zmp_vehicle_parse(const char *text, size_t len, const char *origin, zmp_vehicle *out,
-                      zmp_error *err);
+ZMP_API int zmp_vehicle_parse(const char *text, size_t len, const char *origin, zmp_vehicle *out,
+                              zmp_error *err);
 /* Range and consistency checks alone (used by the loaders). */
-int zmp_vehicle_validate(const zmp_vehicle *v, zmp_error *err);
+ZMP_API int zmp_vehicle_validate(const zmp_vehicle *v, zmp_error *err);
 /* Static stability factor T_r / (2 h) (Eq. 31). */
-double zmp_vehicle_ssf(const zmp_vehicle *v);
+ZMP_API double zmp_vehicle_ssf(const zmp_vehicle *v);
 /* Understeer gradient K_us = m/L (b/C_f' - a/C_r') in rad/(m/s^2) with
  * C' = -C > 0; positive = understeer.  *v_crit is the critical speed when
  * oversteering, 0 otherwise. */
-int zmp_vehicle_understeer(const zmp_vehicle *v, double *k_us, double *v_crit);
+ZMP_API int zmp_vehicle_understeer(const zmp_vehicle *v, double *k_us, double *v_crit);
 
 /* ---- linear models ----------------------------------------------------- */
 typedef enum zmp_model_kind {
@@ -174,28 +186,30 @@ typedef struct zmp_model {
     double g;                 /* gravity, m/s^2: the sensors' output */
 } zmp_model;
 
-int zmp_model_build(const zmp_vehicle *v, zmp_model_kind kind, double u, zmp_model *out);
+ZMP_API int zmp_model_build(const zmp_vehicle *v, zmp_model_kind kind, double u, zmp_model *out);
 /* Braking (docs/braking.md): the same model with its second input the yaw
  * moment of differential braking, N m about the vertical axis (sign of a
  * positive r), in place of the bank; the steering input stays.  Everything
  * built from a model (discretisation, preview rows, tables) then gives the
  * yaw moment's part, added to the bank model's by superposition. */
-int zmp_model_yaw_moment(const zmp_vehicle *v, const zmp_model *m, zmp_model *out);
+ZMP_API int zmp_model_yaw_moment(const zmp_vehicle *v, const zmp_model *m, zmp_model *out);
 /* Reduced state index list of a model: idx[i] is the full-state index of
  * reduced state i; *nr is 4 or 6. */
-int zmp_model_reduced_index(zmp_model_kind kind, int idx[ZMP_NR_MAX], int *nr);
+ZMP_API int zmp_model_reduced_index(zmp_model_kind kind, int idx[ZMP_NR_MAX], int *nr);
 
 /* Eigenvalues of A (modes): two zeros for lateral position and heading,
  * then the interior modes.  *n is nx (6, 8; 4 for the rigid model). */
-int zmp_model_eigenvalues(const zmp_model *m, double re[ZMP_NX_MAX], double im[ZMP_NX_MAX], int *n);
+ZMP_API int zmp_model_eigenvalues(const zmp_model *m, double re[ZMP_NX_MAX], double im[ZMP_NX_MAX],
+                                  int *n);
 
 /* Steady state at constant input u (interior states; y and psi are free):
  * x_ss full-size with y = psi = 0. */
-int zmp_model_steady(const zmp_model *m, const double u[ZMP_NU], double x_ss[ZMP_NX_MAX]);
+ZMP_API int zmp_model_steady(const zmp_model *m, const double u[ZMP_NU], double x_ss[ZMP_NX_MAX]);
 
 /* Straight-line trim on a bank (zero yaw rate, zero roll rate): the steering
  * that holds the heading and the state it settles in.  x_out is full-size. */
-int zmp_model_trim(const zmp_model *m, double bank, double x_out[ZMP_NX_MAX], double *delta_out);
+ZMP_API int zmp_model_trim(const zmp_model *m, double bank, double x_out[ZMP_NX_MAX],
+                           double *delta_out);
 
 /* ---- matrix exponential and preview ------------------------------------ */
 typedef enum zmp_bp_method {
@@ -207,8 +221,8 @@ typedef enum zmp_bp_method {
 /* A_p = e^{A T}, B_p = int_0^T e^{A s} ds B for a model.  ZMP_E_INVAL for
  * an unknown method, ZMP_E_TOO_LONG for ZMP_BP_EULER_SUM past 1e7 steps of
  * tau (T >= 1e4 s). */
-int zmp_preview_matrices(const zmp_model *m, double T, zmp_bp_method method,
-                         double Ap[ZMP_NX_MAX][ZMP_NX_MAX], double Bp[ZMP_NX_MAX][ZMP_NU]);
+ZMP_API int zmp_preview_matrices(const zmp_model *m, double T, zmp_bp_method method,
+                                 double Ap[ZMP_NX_MAX][ZMP_NX_MAX], double Bp[ZMP_NX_MAX][ZMP_NU]);
 
 /* Output rows of yZMP previewed T ahead (Eq. 25; T = 0 gives Eq. 14):
  *   yZMP(t+T) = kx.x + ku.u + h_bank*phi_t      (metres)
@@ -221,12 +235,12 @@ typedef struct zmp_rows {
     double h_bank;
 } zmp_rows;
 
-int zmp_preview_rows(const zmp_model *m, double T, zmp_bp_method method, zmp_rows *out);
+ZMP_API int zmp_preview_rows(const zmp_model *m, double T, zmp_bp_method method, zmp_rows *out);
 /* yZMP in metres from rows, full state x and input u. */
-double zmp_rows_eval(const zmp_rows *r, const double *x, const double u[ZMP_NU]);
+ZMP_API double zmp_rows_eval(const zmp_rows *r, const double *x, const double u[ZMP_NU]);
 
 /* Current yZMP from the full state and input (Eq. 14), metres. */
-int zmp_yzmp_now(const zmp_model *m, const double *x, const double u[ZMP_NU], double *yzmp);
+ZMP_API int zmp_yzmp_now(const zmp_model *m, const double *x, const double u[ZMP_NU], double *yzmp);
 
 /* Nonlinear yZMP of Eq. (1), the reference the linear forms approximate.
  * roll is the absolute roll angle phi_r of Eq. (1) (model roll + bank). */
@@ -237,12 +251,12 @@ typedef struct zmp_kinematics {
     double a_gy, a_gz;        /* body-fixed accelerations of the CG */
     double bank;              /* phi_t */
 } zmp_kinematics;
-int zmp_yzmp_nonlinear(const zmp_vehicle *v, const zmp_kinematics *k, double *yzmp);
+ZMP_API int zmp_yzmp_nonlinear(const zmp_vehicle *v, const zmp_kinematics *k, double *yzmp);
 
 /* Frequency response from steering to current (T = 0) or previewed yZMP,
  * normalised by T_r/2: magnitude (linear) and phase (rad), n frequencies. */
-int zmp_bode(const zmp_model *m, double T, const double *freq_hz, size_t n, double *mag,
-             double *phase_rad);
+ZMP_API int zmp_bode(const zmp_model *m, double T, const double *freq_hz, size_t n, double *mag,
+                     double *phase_rad);
 
 /* ---- per-speed tables ---------------------------------------------------- */
 /* Everything the real-time path needs at a speed, on a grid of speeds and
@@ -287,22 +301,22 @@ typedef struct zmp_table {
     int owns;     /* 1: built by zmp_table_build, freed by zmp_table_free */
 } zmp_table;
 
-void zmp_table_config_default(zmp_table_config *cfg);
+ZMP_API void zmp_table_config_default(zmp_table_config *cfg);
 /* ALLOCATES: builds the whole table once.  Free with zmp_table_free(). */
-int zmp_table_build(const zmp_vehicle *v, const zmp_table_config *cfg, zmp_table *out);
+ZMP_API int zmp_table_build(const zmp_vehicle *v, const zmp_table_config *cfg, zmp_table *out);
 /* Bytes zmp_table_build_into() needs for a config. */
-size_t zmp_table_size(const zmp_table_config *cfg);
+ZMP_API size_t zmp_table_size(const zmp_table_config *cfg);
 /* The same in caller-provided memory of at least zmp_table_size() bytes. */
-int zmp_table_build_into(const zmp_vehicle *v, const zmp_table_config *cfg, void *mem,
-                         size_t mem_bytes, zmp_table *out);
+ZMP_API int zmp_table_build_into(const zmp_vehicle *v, const zmp_table_config *cfg, void *mem,
+                                 size_t mem_bytes, zmp_table *out);
 /* Frees what zmp_table_build allocated; leaves caller memory alone. */
-void zmp_table_free(zmp_table *t);
+ZMP_API void zmp_table_free(zmp_table *t);
 
 /* Previewed yZMP normalised by T_r/2 at speed U for horizon index ih, from
  * the reduced state xr (nr values) and u.  No allocation, no exp.
  * Speeds outside the grid give ZMP_E_OUT_OF_TABLE. */
-int zmp_table_eval(const zmp_table *t, double U, int ih, const double *xr, const double u[ZMP_NU],
-                   double *yzmp_norm);
+ZMP_API int zmp_table_eval(const zmp_table *t, double U, int ih, const double *xr,
+                           const double u[ZMP_NU], double *yzmp_norm);
 
 /* Position in the speed grid, found once and reused for several look-ups
  * at the same speed (the observer and two horizons per sample). */
@@ -310,33 +324,31 @@ typedef struct zmp_speed_pos {
     int cell;
     double w[4]; /* Hermite weights: v0, s0, v1, s1 (slopes scaled) */
 } zmp_speed_pos;
-int zmp_table_locate(const zmp_table *t, double U, zmp_speed_pos *pos);
-double zmp_table_eval_at(const zmp_table *t, const zmp_speed_pos *pos, int ih, const double *xr,
-                         const double u[ZMP_NU]);
+ZMP_API int zmp_table_locate(const zmp_table *t, double U, zmp_speed_pos *pos);
+ZMP_API double zmp_table_eval_at(const zmp_table *t, const zmp_speed_pos *pos, int ih,
+                                 const double *xr, const double u[ZMP_NU]);
 /* Interpolated row of horizon ih at a located speed: ZMP_ROW_LEN values. */
-void zmp_table_row_at(const zmp_table *t, const zmp_speed_pos *pos, int ih,
-                      double row[ZMP_ROW_LEN]);
+ZMP_API void zmp_table_row_at(const zmp_table *t, const zmp_speed_pos *pos, int ih,
+                              double row[ZMP_ROW_LEN]);
 /* Interpolated discrete model at a located speed (requires cfg.dt > 0). */
-int zmp_table_disc_at(const zmp_table *t, const zmp_speed_pos *pos,
-                      double ad[ZMP_NR_MAX][ZMP_NR_MAX], double bd[ZMP_NR_MAX][ZMP_NU]);
+ZMP_API int zmp_table_disc_at(const zmp_table *t, const zmp_speed_pos *pos,
+                              double ad[ZMP_NR_MAX][ZMP_NR_MAX], double bd[ZMP_NR_MAX][ZMP_NU]);
 /* Index of the horizon closest to T, or ZMP_E_OUT_OF_TABLE. */
-int zmp_table_horizon_index(const zmp_table *t, double T, int *ih);
+ZMP_API int zmp_table_horizon_index(const zmp_table *t, double T, int *ih);
 
 /* Exact discrete model (zero-order hold) of a model at period dt, full size. */
-int zmp_discretize(const zmp_model *m, double dt, double Ad[ZMP_NX_MAX][ZMP_NX_MAX],
-                   double Bd[ZMP_NX_MAX][ZMP_NU]);
+ZMP_API int zmp_discretize(const zmp_model *m, double dt, double Ad[ZMP_NX_MAX][ZMP_NX_MAX],
+                           double Bd[ZMP_NX_MAX][ZMP_NU]);
 
 /* ---- embedded tables ----------------------------------------------------- */
 /* Write a standalone .c/.h pair of const arrays for a table (prefix names
  * the symbols and the header guard).  The generated code needs no libm and
  * no allocation. */
-int zmp_codegen_c(const zmp_table *t, const zmp_vehicle *v, const char *prefix, FILE *c_out,
-                  FILE *h_out, const char *header_name);
+ZMP_API int zmp_codegen_c(const zmp_table *t, const zmp_vehicle *v, const char *prefix, FILE *c_out,
+                          FILE *h_out, const char *header_name);
 
 #ifdef __cplusplus
 }
 #endif
 
-#include "zmp_analysis.h"
-
-#endif /* ZMP_H */
+#endif /* ZMP_CORE_H */

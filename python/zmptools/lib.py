@@ -508,6 +508,14 @@ def simulate(v: Vehicle, cfg: SimConfig):
     return out, summ
 
 
+def simulate_summary(v: Vehicle, cfg: SimConfig) -> SimSummary:
+    """zmp_simulate without a sink: its summary alone (a search's runs)."""
+    summ = SimSummary()
+    _check(lib().zmp_simulate(ctypes.byref(v), ctypes.byref(cfg), SIM_SINK(), None,
+                              ctypes.byref(summ)), "zmp_simulate")
+    return summ
+
+
 def _sample_sink(kind: int):
     """A list and the sink that appends each sample to it as a dict."""
     nx = NX_LAG if kind == MODEL_ROLL_LAG else NX

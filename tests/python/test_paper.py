@@ -81,6 +81,10 @@ def write_synthetic(data: Path) -> None:
     for name in scenario.STANDARD:
         (data / f"{name}.csv").write_text(sweep_csv([2, 6, 10, 14], [0.7], speeds=(10, 22.35, 40)))
     (data / "mpc_horizon.csv").write_text(sweep_csv(AMPS, FREQS, shift=-0.2))
+    lines = sweep_csv(AMPS, FREQS, shift=0.05).splitlines()
+    (data / "brake.csv").write_text("\n".join(
+        [lines[0] + ",speed_lost_mps"]
+        + [x + (",2.9" if ",found," in x else ",") for x in lines[1:]]) + "\n")
     head = ("amplitude_deg,frequency_hz,min_preview_s,c1_peak,c1_lift,c1_dev_rms_deg,"
             "c1_dev_peak_deg,c1_override_s,mpc_peak,mpc_lift,mpc_dev_rms_deg,mpc_dev_peak_deg,"
             "mpc_override_s")
@@ -157,7 +161,7 @@ def test_cached_run_draws_every_figure_and_the_report(tmp_path):
     assert paper.main(["--out", str(out), "--cached", "--dpi", "40"]) == 0
     text = (out / "REPORT.md").read_text()
     pngs = sorted(p.name for p in out.glob("*.png"))
-    assert len(pngs) == 18
+    assert len(pngs) == 19
     assert "moose test, 70 km/h" in text
     for name in pngs:
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -166,6 +170,7 @@ def test_cached_run_draws_every_figure_and_the_report(tmp_path):
     assert "Agrees?" in text and "judged rows agree" in text
     assert "## The standard tests: fishhook and sine with dwell" in text
     assert "**Less intrusive (RMS deviation) in 20 of 20 cells**" in text
+    assert "## Braking against steering" in text and "| 2.90 [2.90–2.90] |" in text
 
 
 def test_sim_summary_and_driver_side():

@@ -230,3 +230,23 @@ def test_script_compare_through_the_command_line(capsys):
     assert r["uncorrected"]["lin_t_lift"] >= 0 and r["uncorrected"]["mb_t_lift"] >= 0
     assert r["corrected"]["lin_t_lift"] < 0 and r["corrected"]["mb_t_lift"] < 0
     assert r["corrected"]["mb_min_load"] > mb.LIFT_FRACTION
+
+
+def test_brake_on_both_models(vehicle, runner):
+    """zmp-validate brake on one cell: the linear model's preview for
+    braking, then the multibody vehicle braked by the same guard at it.  The
+    request reaches the actuator's cap (0.9 x the static front wheel load of
+    the linear vehicle file), the vehicle slows, and braking leaves more load
+    on the lightest tire than the driver alone (docs/validation.md gives the
+    grid: it does not keep it above the 2.5 % lift criterion)."""
+    from zmptools.validate.brake import brake_guard, linear_min_preview
+    prof = Maneuver("evasive", 2.0, 0.6).profile(runner.params.steering.v_max)
+    st, t, peak, lost = linear_min_preview(vehicle, runner, prof)
+    assert st == "found" and 0.0 < t < 0.5 and peak < settings.ACCEPT and lost > 1.0
+    off = runner.run(prof, z.STRATEGY_NONE, 0.0, record=False)
+    rb = runner.run(prof, preview=t, record=False, guard_cfg=brake_guard())
+    v = vehicle
+    cap = 0.9 * v.m * v.g * v.b / (2 * (v.a + v.b))
+    assert 0.99 * cap < rb.brake_peak <= cap   # the first-order build-up, to the cap
+    assert rb.speed_lost > 1.0 and off.speed_lost < 0.2   # the hold only lags in the turn
+    assert rb.min_load_fraction > off.min_load_fraction

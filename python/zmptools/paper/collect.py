@@ -54,6 +54,8 @@ class Data:
     standard: dict[str, Grid] = field(default_factory=dict)  # STANDARD name -> Grid over (amplitude, speed)
     mpc_horizon: Grid | None = None               # min MPC horizon over the MPC grid
     mpc_compare: Cols | None = None               # columns of compare_csv
+    brake: Grid | None = None                     # min preview with braking, the MPC grid
+    brake_cols: Cols | None = None                # its sweep (speed_lost_mps)
     timings: dict[str, dict[str, Any]] = field(default_factory=dict)
     # True/False (corrected) -> columns; "lanes" -> the moose script's lanes
     moose: dict[Any, Any] = field(default_factory=dict)
@@ -125,6 +127,10 @@ def collect(r: Runner, root: Path) -> Data:
         veh["v1"], 1, MPC_AMPLITUDES, MPC_FREQUENCIES, "--strategy=mpc"))))
     d.mpc_compare = read_csv(r.derived("mpc_compare",
                                        lambda rr: compare_csv(rr, veh["v1"], d.grids["grid1"])))
+    d.brake_cols = read_csv(r.run("brake", sweep_args(
+        veh["v1"], 1, MPC_AMPLITUDES, MPC_FREQUENCIES, "--strategy=brake")))
+    require(d.brake_cols, "speed_lost_mps", "brake sweep")
+    d.brake = Grid.from_sweep(d.brake_cols)
     for corrected in (True, False):
         name = "moose70" + ("" if corrected else "_off")
         d.moose[corrected] = read_csv(r.derived(name, partial(_moose, root=root, corrected=corrected)))

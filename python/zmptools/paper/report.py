@@ -13,6 +13,7 @@ import numpy as np
 
 from .collect import Data
 from .csvdata import Grid, driver_side, point_preview
+from .figures.brake import brake_vs_c1, speed_lost
 from .scenario import (AMPLITUDES, BAND, EXAMPLE, FREQUENCIES, SKID_HZ, SPEED_CASE, STANDARD,
                        STANDARD_BANK, STANDARD_CASE, WORST)
 
@@ -441,6 +442,47 @@ def mpc_text(d: Data) -> list[str]:
     return out
 
 
+def brake_text(d: Data) -> list[str]:
+    """Braking against correction #1: cells prevented, the preview
+    difference and the speed lost, with the model's assumptions."""
+    assert d.brake is not None and d.brake_cols is not None
+    b = d.brake
+    t1, diff = brake_vs_c1(b, d.grids["grid1"])
+    rollover = b.mask("found") | b.mask("not_preventable")
+    n = int(np.count_nonzero(rollover))
+    c1_ok = int(np.count_nonzero(np.isfinite(t1) & rollover))
+    both = np.isfinite(diff)
+    lost = speed_lost(b, d.brake_cols)
+    lost = lost[np.isfinite(lost)]
+    dd = diff[both]
+    return ["Beyond the paper: the strategy `brake` (docs/braking.md) brakes the outer front wheel, as "
+            "roll stability control does: its yaw moment (−side · F_b · T_r/2) and deceleration (F_b/m) "
+            "are inputs of the linear model, the speed falls (U(t) = U₀ − ∫a_x dt) and the preview rows "
+            "follow it. The guard triggers where correction #1 does (|previewed yZMP| ≥ 1) and holds the "
+            "brake until |previewed| < 0.8; the actuator builds up with τ = 0.12 s to 0.9 × the static "
+            "front wheel load (8.1 kN) for at most 3 s. Assumptions: the friction circle is ignored "
+            "(the braked tire keeps its cornering stiffness), no longitudinal load transfer or pitch, "
+            "the model quasi-static in U; on the multibody vehicle, whose tires do have combined slip, "
+            "braking at the linear model's preview did not keep the wheels down on the validated grid "
+            "(docs/validation.md). Every other cell of the "
+            "paper's grid: `zmp sweep --maneuver 1 --strategy brake` against the #1 grid.", "",
+            "| Measure | Correction #1 | Braking |", "|---|---|---|",
+            f"| cells with rollover (uncorrected peak ≥ 1) | {n} | {n} |",
+            f"| cells prevented (peak < 0.98) within 1.5 s of preview | {c1_ok}/{n} | "
+            f"{b.count('found')}/{n} |",
+            f"| braking prevents lift where #1 does | | {int(np.count_nonzero(both))}/{c1_ok} |",
+            f"| min preview where both do, s, median [quartiles] | {q(t1[both])} | "
+            f"{q(b.preview[both])} |",
+            f"| difference braking − #1, s, median [quartiles] (min … max) | | {q(dd)} "
+            f"({fmt(float(dd.min()) if dd.size else math.nan)} … "
+            f"{fmt(float(dd.max()) if dd.size else math.nan)}) |",
+            f"| speed lost U₀ − U(t_end) at the min preview, m/s, median [quartiles] | 0 | {q(lost)} |",
+            "", "Braking alone prevents lift only on the cells closest to the lift boundary: one wheel at "
+            "its friction limit gives a yaw moment of about 6.6 kN m, which the driver's held steering "
+            "out-powers from a few degrees up. Where it does prevent lift it needs about the preview "
+            "correction #1 needs, and costs about 3 m/s of speed.", ""]
+
+
 def render(d: Data, figs: dict[str, str]) -> str:
     R = rows(d)
     out = ["# zmp against the paper, section 4", "",
@@ -469,6 +511,8 @@ def render(d: Data, figs: dict[str, str]) -> str:
         out += ["## The standard tests: fishhook and sine with dwell", ""] + standard_text(d)
     if d.mpc_compare is not None and d.mpc_horizon is not None:
         out += ["## MPC: the least intrusive correction", ""] + mpc_text(d)
+    if d.brake is not None and d.brake_cols is not None:
+        out += ["## Braking against steering", ""] + brake_text(d)
     out += ["## Inputs that differ from the paper's printed tables", "",
             "- `vehicles/gmc2500-1989.ini` swaps a and b of Table 2 (a = 1.459 m, b = 1.895 m): with the "
             "printed values the truck oversteers near its critical speed at 26.8 m/s and the Fig. 5 "
@@ -517,6 +561,7 @@ def render(d: Data, figs: dict[str, str]) -> str:
         "lag": "Fig. 7 with tire lag",
         "standard": "Min preview over amplitude × speed: NHTSA fishhook and FMVSS 126 sine with dwell",
         "mpc": "MPC against correction #1: intrusiveness and the minimum MPC horizon",
+        "brake": "Braking against correction #1: minimum preview and the speed lost",
         "moose": "The ISO 3888-2 moose test at 70 km/h with the preview driver, with and "
                  "without correction #1 (scenarios/moose-70.toml; docs/scenarios.md)",
     }

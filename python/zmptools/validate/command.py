@@ -112,6 +112,13 @@ def _main(argv: Sequence[str] | None) -> int:
     d.add_argument("--y-max", type=cli.number(0.05, 2.0), default=ZMPD_Y_MAX,
                    help="MPC bound (default 0.9, zmpd's)")
     d.add_argument("--csv", default=None, type=cli.output_path, help="also write the rows")
+    b = sub.add_parser("brake", help="the brake strategy on both models over the contour grid: "
+                                     "the linear preview for braking, lift on the multibody")
+    b.add_argument("--amplitudes", default="2:8:7", type=list_arg(-45.0, 45.0),
+                   help="deg: a,b,c or start:stop:count (default: the contour's 2:8:7)")
+    b.add_argument("--frequencies", default="0.2:1.6:8", type=list_arg(0.01, 10.0),
+                   help="Hz (default: the contour's 0.2:1.6:8)")
+    b.add_argument("--csv", default=None, type=cli.output_path, help="also write the rows")
     r = sub.add_parser("trace", help="yZMP time traces of one evasive manoeuvre, both models")
     r.add_argument("--amplitude", type=cli.number(-45.0, 45.0), default=3.0, help="deg")
     r.add_argument("--frequency", type=cli.number(0.0, 10.0, lo_open=True), default=0.6,
@@ -125,6 +132,7 @@ def _main(argv: Sequence[str] | None) -> int:
         print(f"zmp-validate: {e}: the multibody model is an extra: "
               "pip install 'zmptools[validate]'", file=sys.stderr)
         return 2
+    from .brake import brake_grid, print_brake
     from .contour import contour_grid, draw_contours, write_contour_csv
     from .defaults import defaults_grid, print_defaults
     from .linear import LinearSearch
@@ -156,7 +164,7 @@ def _main(argv: Sequence[str] | None) -> int:
             print_script_compare(compared)
         return 0
     if not args.cmd:
-        ap.error("a subcommand (table, contour, defaults, mpc, trace) or --script FILE")
+        ap.error("a subcommand (table, contour, defaults, mpc, brake, trace) or --script FILE")
     runner = MbRunner(v, speed=args.speed, bank=math.radians(args.bank),
                       rate_limit=not args.no_rate_limit)
 
@@ -210,6 +218,16 @@ def _main(argv: Sequence[str] | None) -> int:
             with open(args.csv, "w", newline="") as g:
                 write_csv(rows, g)
         return 0 if not any(r["return_lift"] or r["mpc_lift"] for r in rows) else 1
+
+    if args.cmd == "brake":
+        t0 = time.perf_counter()
+        rows = brake_grid(v, runner, parse_list(args.amplitudes), parse_list(args.frequencies),
+                          log=sys.stderr)
+        print_brake(rows, time.perf_counter() - t0)
+        if args.csv:
+            with open(args.csv, "w", newline="") as g:
+                write_csv(rows, g)
+        return 0
 
     if args.cmd == "mpc":
         f = sys.stdout if args.output == "-" else open(args.output, "w")

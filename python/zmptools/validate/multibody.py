@@ -27,6 +27,8 @@ class MbResult:
     ended: str = "duration"   # or "lift", "after-lift", "diverged"
     dev_peak: float = 0.0     # MPC: largest |command - driver|, rad
     fallbacks: int = 0        # MPC: decisions that fell back
+    speed_lost: float = 0.0   # brake: U0 - U at the end, m/s
+    brake_peak: float = 0.0   # brake: largest brake force, N
 
 
 class MbRunner:
@@ -107,6 +109,12 @@ class MbRunner:
         dt = self.dt
         k0, veh = start if start is not None else (0, self.vehicle())
         rows_p = self.rows(preview)
+        braking = g.g.cfg.strategy == z.STRATEGY_BRAKE
+        if braking:
+            # the brake's moment held over the preview, at the vehicle's
+            # falling speed: the linear model's rows through its stepper
+            brake_rows = z.Stepper(self.v, dt, preview, self.speed)
+            brake_rows.add_yaw_moment()
         res = MbResult()
         t_end = None
         for k in range(k0, n):
@@ -121,6 +129,12 @@ class MbRunner:
             else:   # a script's varying speed: the stepper's rows at this speed
                 self.stepper.set_speed(speed)
                 yl, yp = self.stepper.yzmp(xl, u)
+            if braking:
+                br = g.brake(self.v, t)
+                veh.set_brake(br.side, br.force)
+                res.brake_peak = max(res.brake_peak, br.force)
+                brake_rows.set_speed(max(veh.x[mb.S_U], 1.0))
+                yl, yp = brake_rows.yzmp_mz(xl, u, br.mz)
             if getattr(g, "mpc", None) is not None:
                 # the MPC's model is the run's one speed (run(), not run_series)
                 driver, driver_next = drive(k)[0], drive(k + 1)[0]
@@ -158,6 +172,7 @@ class MbRunner:
                 res.ended = "diverged"   # e.g. a wheel speed reaching zero
                 break
         res.steer_stats = veh.stats.as_dict()
+        res.speed_lost = self.speed - veh.x[mb.S_U]
         g.release()
         return res
 

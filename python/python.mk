@@ -2,7 +2,7 @@
 # the latency bench and the demo.
 #
 #   make check-python   unit tests of the tools, no CAN bus (tests/python)
-#   make check-lint     ruff over the Python sources
+#   make check-lint     ruff over the Python sources, mypy --strict over zmptools
 #   make check-e2e      zmpd on a real vcan (tests/e2e), through tools/vcan-run
 #   make bench-latency  IMU -> ZMP_STATUS latency, zmpd against a bare C echo
 #   make demo           deps, build, vcan, zmpd + closed-loop plant, fig6.png
@@ -40,11 +40,15 @@ $(ZMP_ECHO): $(O)/obj/tools/echo/echo.o
 
 .PHONY: check-python check-lint check-e2e bench-latency demo
 
-# The Python sources through ruff (python/pyproject.toml says which rules).
+# The Python sources through ruff, then the package through mypy --strict
+# (python/pyproject.toml says which rules, and which modules are not yet strict).
 check-lint:
 	@echo "== ruff"
 	@$(CURDIR)/.venv/bin/ruff check --config python/pyproject.toml --output-format concise \
 	    python dbc bindings
+	@echo "== mypy"
+	@cd python && $(CURDIR)/.venv/bin/mypy --config-file pyproject.toml \
+	    --cache-dir $(CURDIR)/$(O)/mypy zmptools
 
 # pytest's exit status 5 (nothing collected) is a failure like any other.
 check-python: $(PY_LIB) $(ZMP_CLI) $(ZMPD)

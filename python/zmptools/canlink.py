@@ -9,6 +9,7 @@ import errno
 import select
 import socket
 import time
+from typing import Any, Iterable
 
 from . import rawcan
 from .dbc import Codec, counter_of, crc_ok
@@ -20,7 +21,7 @@ OUTPUTS = ("ZMP_STATUS", "ZMP_CORRECTION", "ZMP_DIAG")
 class Received:
     __slots__ = ("name", "sig", "t", "data")
 
-    def __init__(self, name, sig, t, data):
+    def __init__(self, name: str, sig: dict[str, Any], t: float, data: bytes):
         self.name, self.sig, self.t, self.data = name, sig, t, data
 
 
@@ -29,8 +30,8 @@ class Link:
     raw, zmpd's frames in (kernel-filtered, Crc-checked, decoded), each with
     its kernel receive timestamp (CLOCK_REALTIME, seconds)."""
 
-    def __init__(self, iface: str, codec: Codec | None = None, names=OUTPUTS, layout=None,
-                 signer=None, verifier=None):
+    def __init__(self, iface: str, codec: Codec | None = None, names: Iterable[str] = OUTPUTS,
+                 layout: Any = None, signer: Any = None, verifier: Any = None):
         self.codec = codec or (layout.zmp if layout is not None and hasattr(layout, "zmp")
                                else Codec())
         self.layout = layout or ZmpLayout(self.codec)
@@ -52,7 +53,7 @@ class Link:
         self.close()
         self.open()
 
-    def send(self, name: str, signals: dict, counter: int | None = None) -> int:
+    def send(self, name: str, signals: dict[str, Any], counter: int | None = None) -> int:
         """Encode and send; returns the Counter used."""
         fid, data = self.codec.encode(name, signals, counter)
         self.send_raw(fid, data)
@@ -106,7 +107,7 @@ class Link:
             return Received(name, sig, ts * 1e-9, data)
 
     def drain(self) -> list[Received]:
-        out = []
+        out: list[Received] = []
         while True:
             r = self.recv(0.0)
             if r is None:

@@ -20,7 +20,7 @@ when the input cannot be read.
 """
 
 
-def candump_line(m: can.Message, channel: str) -> str:
+def candump_line(m: can.Message, channel: str | None) -> str:
     us = int(round(m.timestamp * 1e6))
     if m.is_error_frame:
         ident = f"{(m.arbitration_id & 0x1FFFFFFF) | 0x20000000:08X}"

@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 from types import SimpleNamespace
-from typing import Sequence
+from typing import IO, Sequence
 
 from . import lib as z
 from . import plant
@@ -37,7 +37,8 @@ clock    = samples     ; lockstep: the plant's time is the IMU sample count
 """
 
 
-def start_zmpd(zmpd: str, iface: str, horizon: float, ini: Path, log: Path):
+def start_zmpd(zmpd: str, iface: str, horizon: float, ini: Path,
+               log: Path) -> tuple[subprocess.Popen[bytes], IO[str]]:
     f = open(log, "w")
     p = subprocess.Popen([zmpd, "-i", iface, "-m", z.default_vehicle_path(), "-c", str(ini),
                           "-H", str(horizon), "-l", "info"], stdout=subprocess.DEVNULL, stderr=f)
@@ -96,9 +97,9 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"{'wheel lift':>11s} {'libzmp sim':>11s}")
     for r in rows:
         trig = f"{r['trigger_s']:.2f} s" if r["trigger_s"] >= 0 else "-"
-        lift = f"at {r['lift_s']:.2f} s" if r["lift_s"] >= 0 else "none"
+        lift_at = f"at {r['lift_s']:.2f} s" if r["lift_s"] >= 0 else "none"
         print(f"{r['run']:26s} {r['horizon_s']:6.2f} {trig:>8s} {r['peak']:12.3f} "
-              f"{lift:>11s} {r['library_peak']:11.3f}")
+              f"{lift_at:>11s} {r['library_peak']:11.3f}")
     bad = [r for r in rows if r["missing"]]
     for r in bad:
         print(f"zmp-demo: {r['run']}: {r['missing']} IMU frames got no status", file=sys.stderr)

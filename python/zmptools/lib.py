@@ -16,6 +16,7 @@ import ctypes.util
 import math
 import os
 from pathlib import Path
+from typing import Any, Sequence
 
 from . import paths
 
@@ -277,7 +278,7 @@ def lib() -> ctypes.CDLL:
 
 
 def strerror(status: int) -> str:
-    return lib().zmp_strerror(status).decode()
+    return str(lib().zmp_strerror(status).decode())
 
 
 def _check(status: int, what: str) -> None:
@@ -285,7 +286,7 @@ def _check(status: int, what: str) -> None:
         raise ZmpError(status, f"{what}: {strerror(status)}")
 
 
-def load_vehicle(path: str | os.PathLike | None = None) -> Vehicle:
+def load_vehicle(path: str | os.PathLike[str] | None = None) -> Vehicle:
     """Load and validate a vehicle INI file; ZmpError carries the library's
     "file:line: key: what is wrong" message."""
     if path is None:
@@ -330,13 +331,13 @@ def preview_rows(m: Model, horizon: float, method: int = BP_EXACT) -> Rows:
     return r
 
 
-def rows_eval(r: Rows, x, u) -> float:
+def rows_eval(r: Rows, x: Sequence[float], u: Sequence[float]) -> float:
     """yZMP in metres from preview rows, full state x and input [delta, bank]."""
     xs = (_D * NX_MAX)(*x)
-    return lib().zmp_rows_eval(ctypes.byref(r), xs, (_D * NU)(*u))
+    return float(lib().zmp_rows_eval(ctypes.byref(r), xs, (_D * NU)(*u)))
 
 
-def state_derivative(m: Model, x, u) -> list[float]:
+def state_derivative(m: Model, x: Sequence[float], u: Sequence[float]) -> list[float]:
     """xdot = A x + B u of the model: the plant's accelerations, for the IMU."""
     n = m.nx
     return [sum(m.A[i][j] * x[j] for j in range(n)) +
@@ -357,17 +358,17 @@ class Sensors:
         self.C = [list(r[:m.nx]) for r in C]
         self.D = [list(r) for r in D]
 
-    def read(self, x, u) -> list[float]:
+    def read(self, x: Sequence[float], u: Sequence[float]) -> list[float]:
         return [sum(c * xi for c, xi in zip(self.C[i], x)) +
                 self.D[i][0] * u[0] + self.D[i][1] * u[1] for i in range(NM)]
 
-    def imu(self, x, u) -> tuple[float, float, float]:
+    def imu(self, x: Sequence[float], u: Sequence[float]) -> tuple[float, float, float]:
         """(YawRate, RollRate, LatAccel) as the IMU frame carries them."""
         z = self.read(x, u)
         return z[Z_YAW_RATE], z[Z_ROLL_RATE], z[Z_LAT_ACCEL]
 
 
-def lat_accel(m: Model, x, u) -> float:
+def lat_accel(m: Model, x: Sequence[float], u: Sequence[float]) -> float:
     """What the IMU's LatAccel reads: the specific force a_Gy - g (phi +
     phi_t) (a_Gy = Vdot + U r, the paper's Eq. 13) of an accelerometer on the
     roll axis under the CG."""
@@ -396,11 +397,11 @@ def make_profile(kind: int, amplitude: float | None = None,
 
 
 def profile_eval(p: Profile, t: float) -> float:
-    return lib().zmp_profile_eval(ctypes.byref(p), t)
+    return float(lib().zmp_profile_eval(ctypes.byref(p), t))
 
 
 def profile_end(p: Profile) -> float:
-    return lib().zmp_profile_end(ctypes.byref(p))
+    return float(lib().zmp_profile_end(ctypes.byref(p)))
 
 
 class GuardLogic:
@@ -419,7 +420,7 @@ class GuardLogic:
         return c
 
     def command(self, t: float, driver: float) -> float:
-        return lib().zmp_guard_command(ctypes.byref(self.g), t, driver)
+        return float(lib().zmp_guard_command(ctypes.byref(self.g), t, driver))
 
     def brake(self, v: Vehicle, t: float) -> BrakeRequest:
         """zmp_guard_brake: the brake request in effect at t (zero unless
@@ -445,7 +446,8 @@ class GuardLogic:
         L = lib()
         if cfg is None:
             cfg = mpc_config()
-        self.mpc = ctypes.create_string_buffer(L.zmp_struct_size(b"zmp_mpc"))
+        self.mpc: ctypes.Array[ctypes.c_char] | None = \
+            ctypes.create_string_buffer(L.zmp_struct_size(b"zmp_mpc"))
         _check(L.zmp_mpc_init(self.mpc, ctypes.byref(cfg)), "zmp_mpc_init")
         _check(L.zmp_mpc_set_vehicle(self.mpc, ctypes.byref(v), kind, speed),
                "zmp_mpc_set_vehicle")
@@ -457,7 +459,7 @@ class GuardLogic:
             self.mpc = None
 
     def step_input(self, t: float, yzmp_preview: float, steer_now: float, driver: float,
-                   xr, bank: float) -> GuardOut:
+                   xr: Sequence[float], bank: float) -> GuardOut:
         """zmp_guard_step_input: every strategy, the MPC with the state."""
         out = GuardOut()
         xa = (_D * NR_MAX)(*xr)
@@ -467,7 +469,7 @@ class GuardLogic:
         return out
 
 
-def mpc_config(**kw) -> MpcConfig:
+def mpc_config(**kw: float) -> MpcConfig:
     """zmp_mpc_config_default with fields overridden by keyword."""
     c = MpcConfig()
     lib().zmp_mpc_config_default(ctypes.byref(c))
@@ -498,7 +500,7 @@ def sim_config(speed: float = 26.8, bank: float = math.radians(8.0),
     return c
 
 
-def simulate(v: Vehicle, cfg: SimConfig):
+def simulate(v: Vehicle, cfg: SimConfig) -> tuple[list[dict[str, Any]], SimSummary]:
     """Run zmp_simulate; returns (samples, summary) where each sample is a
     dict t, steer, yzmp_now, yzmp_preview, state, active, x (list)."""
     out, cb = _sample_sink(cfg.scn.kind)
@@ -516,12 +518,12 @@ def simulate_summary(v: Vehicle, cfg: SimConfig) -> SimSummary:
     return summ
 
 
-def _sample_sink(kind: int):
+def _sample_sink(kind: int) -> tuple[list[dict[str, Any]], Any]:
     """A list and the sink that appends each sample to it as a dict."""
     nx = NX_LAG if kind == MODEL_ROLL_LAG else NX
-    out: list[dict] = []
+    out: list[dict[str, Any]] = []
 
-    def sink(_ctx, sp):
+    def sink(_ctx: Any, sp: Any) -> int:
         s = sp.contents
         out.append({"t": s.t, "steer": s.steer, "yzmp_now": s.yzmp_now,
                     "yzmp_preview": s.yzmp_preview, "state": s.state,
@@ -546,7 +548,8 @@ def series_config(dt: float = 0.01, preview: float = 0.33, strategy: int = STRAT
     return c
 
 
-def simulate_series(v: Vehicle, cfg: SeriesConfig, inputs):
+def simulate_series(v: Vehicle, cfg: SeriesConfig, inputs: Sequence[Sequence[float]]
+                    ) -> tuple[list[dict[str, Any]], SimSummary]:
     """zmp_simulate_series over [(steer, speed, bank), ...]: (samples, summary)
     like simulate()."""
     arr = (Input * len(inputs))(*[Input(*row) for row in inputs])
@@ -588,7 +591,7 @@ class Search:
                                  ctypes.byref(cfg)), "zmp_search_init")
         self.L = L
 
-    def cell(self, amplitude: float, frequency: float) -> dict:
+    def cell(self, amplitude: float, frequency: float) -> dict[str, Any]:
         r = SearchResult()
         _check(self.L.zmp_search_cell(self._mem, amplitude, frequency, ctypes.byref(r)),
                "zmp_search_cell")
@@ -617,19 +620,19 @@ class Stepper:
             _check(lib().zmp_stepper_set_speed(self._mem, speed), "zmp_stepper_set_speed")
             self.speed = speed
 
-    def _load(self, x):
+    def _load(self, x: Sequence[float]) -> ctypes.Array[ctypes.c_double]:
         for i in range(self.nx):
             self._x[i] = x[i]
         return self._x
 
-    def yzmp(self, x, u) -> tuple[float, float]:
+    def yzmp(self, x: Sequence[float], u: Sequence[float]) -> tuple[float, float]:
         """Normalised current and previewed yZMP."""
         a, b = _D(), _D()
         lib().zmp_stepper_yzmp(self._mem, self._load(x), (_D * NU)(*u), ctypes.byref(a),
                                ctypes.byref(b))
         return a.value, b.value
 
-    def step(self, x, u) -> list[float]:
+    def step(self, x: Sequence[float], u: Sequence[float]) -> list[float]:
         lib().zmp_stepper_step(self._mem, self._load(x), (_D * NU)(*u), self._xn)
         return list(self._xn[:self.nx])
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import socket
 import struct
+from typing import Iterable
 
 CAN_FMT = "=IB3x8s"
 FRAME = struct.calcsize(CAN_FMT)
@@ -26,7 +27,8 @@ CAN_RAW_RECV_OWN_MSGS = 4
 CAN_RAW_FD_FRAMES = 5
 
 
-def open_raw(iface: str, ids=(), own: bool = False, rcvbuf: int = 0) -> socket.socket:
+def open_raw(iface: str, ids: Iterable[int] = (), own: bool = False,
+             rcvbuf: int = 0) -> socket.socket:
     s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
     if ids:
         # 29-bit ids carry CAN_EFF_FLAG (as recv returns them)
@@ -76,7 +78,7 @@ def unpack(msg: bytes) -> tuple[int, bytes, bool]:
     return fid, data[:min(dlc, 8)], False
 
 
-def recv(s: socket.socket, flags: int = 0):
+def recv(s: socket.socket, flags: int = 0) -> tuple[int, bytes, int, int] | None:
     """(id, data, kernel timestamp ns, kernel drops so far) or None (EAGAIN);
     data is up to 8 bytes of a classical frame or up to 64 of an FD one.
     A 29-bit id keeps CAN_EFF_FLAG."""

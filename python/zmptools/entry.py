@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import importlib
 import sys
+from typing import Callable
 
 from .paths import MissingPiece
 
@@ -32,41 +33,23 @@ def _run(prog: str, module: str) -> int:
     return 2
 
 
-def replay() -> int:
-    return _run("zmp-replay", "replay")
+def _script(prog: str, module: str) -> Callable[[], int]:
+    """The console script prog: zmptools.MODULE's main() under _run."""
+    def run() -> int:
+        return _run(prog, module)
+    run.__name__ = module
+    return run
 
 
-def plant() -> int:
-    return _run("zmp-plant", "plant")
+# pyproject.toml's [project.scripts] names these.
+replay = _script("zmp-replay", "replay")
+plant = _script("zmp-plant", "plant")
+plot = _script("zmp-plot", "plot")
+decode = _script("zmp-decode", "decode")
+paper = _script("zmp-paper", "paper")
+validate = _script("zmp-validate", "validate")
+bridge = _script("zmp-bridge", "bridge")
+bind = _script("zmp-bind", "bind")
+convert = _script("zmp-convert", "convert")
+script = _script("zmp-script", "script")
 
-
-def plot() -> int:
-    return _run("zmp-plot", "plot")
-
-
-def decode() -> int:
-    return _run("zmp-decode", "decode")
-
-
-def paper() -> int:
-    return _run("zmp-paper", "paper")
-
-
-def validate() -> int:
-    return _run("zmp-validate", "validate")
-
-
-def bridge() -> int:
-    return _run("zmp-bridge", "bridge")
-
-
-def bind() -> int:
-    return _run("zmp-bind", "bind")
-
-
-def convert() -> int:
-    return _run("zmp-convert", "convert")
-
-
-def script() -> int:
-    return _run("zmp-script", "script")

@@ -251,16 +251,28 @@ class Store:
         self.value[k] = fv
 
 
-class Signer:
-    """Signs classical payloads into secured frames, one freshness per id.
-    store: a Store holding ("tx", id) for the ids (shared with a Verifier),
-    or a freshness file name (None: in memory)."""
+class _Party:
+    """One side of the secured ids: the key, the profile and the freshness
+    store holding (direction, id) for each id.  store: a Store (shared
+    between a Signer and a Verifier), or a freshness file name (None: in
+    memory)."""
+    direction = ""
 
     def __init__(self, key: bytes, ids, store=None, profile: Profile = Profile(),
                  reserve: int = RESERVE_DEFAULT):
         self.key, self.profile, self.ids = key, profile, set(ids)
         self.store = store if isinstance(store, Store) else \
-            Store.open(store, [("tx", i) for i in ids], reserve)
+            Store.open(store, [(self.direction, i) for i in ids], reserve)
+
+
+class Signer(_Party):
+    """Signs classical payloads into secured frames, one freshness per id
+    ("tx" in the store)."""
+    direction = "tx"
+
+    def __init__(self, key: bytes, ids, store=None, profile: Profile = Profile(),
+                 reserve: int = RESERVE_DEFAULT):
+        super().__init__(key, ids, store, profile, reserve)
         self.signed = 0
 
     def sign(self, fid: int, payload: bytes) -> bytes:
@@ -268,14 +280,14 @@ class Signer:
         return sign(self.key, fid, payload, self.store.next_tx(fid), self.profile)
 
 
-class Verifier:
-    """Checks secured frames of some ids; counts what it rejects and why."""
+class Verifier(_Party):
+    """Checks secured frames of some ids ("rx" in the store); counts what it
+    rejects and why."""
+    direction = "rx"
 
     def __init__(self, key: bytes, ids, store=None, profile: Profile = Profile(),
                  reserve: int = RESERVE_DEFAULT):
-        self.key, self.profile, self.ids = key, profile, set(ids)
-        self.store = store if isinstance(store, Store) else \
-            Store.open(store, [("rx", i) for i in ids], reserve)
+        super().__init__(key, ids, store, profile, reserve)
         self.accepted = 0
         self.rejected: dict[str, int] = {}
 

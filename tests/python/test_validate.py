@@ -121,25 +121,26 @@ def test_steering_rate_limit_is_reported(runner, vehicle):
     assert free.t_lift < r.t_lift
 
 
+def min_previews_at_3_deg(runner, vehicle, frequency):
+    """The linear and the multibody minimum preview of the 3 deg evasive
+    manoeuvre at this frequency, both found."""
+    lin = LinearSearch(vehicle).cell(math.radians(3.0), frequency)
+    mbr = mb_min_preview(runner, math.radians(3.0), frequency, runner.params.steering.v_max)
+    assert lin["status"] == mbr["status"] == "found"
+    return lin, mbr
+
+
 def test_min_preview_low_frequency_linear_asks_more(runner, vehicle):
     """Below ~1 Hz the linear analysis asks for more preview than the
     multibody model needs (measured 0.31 vs 0.26 s at 3 deg 0.3 Hz)."""
-    ls = LinearSearch(vehicle)
-    lin = ls.cell(math.radians(3.0), 0.3)
-    mbr = mb_min_preview(runner, math.radians(3.0), 0.3,
-                                  runner.params.steering.v_max)
-    assert lin["status"] == mbr["status"] == "found"
+    lin, mbr = min_previews_at_3_deg(runner, vehicle, 0.3)
     assert mbr["min_preview"] < lin["min_preview"] <= mbr["min_preview"] + 0.10
 
 
 def test_min_preview_high_frequency_multibody_asks_more(runner, vehicle):
     """At 1.2 Hz the order turns, as with CarSim in the paper (measured
     0.12 linear vs 0.14 s multibody at 3 deg)."""
-    ls = LinearSearch(vehicle)
-    lin = ls.cell(math.radians(3.0), 1.2)
-    mbr = mb_min_preview(runner, math.radians(3.0), 1.2,
-                                  runner.params.steering.v_max)
-    assert lin["status"] == mbr["status"] == "found"
+    lin, mbr = min_previews_at_3_deg(runner, vehicle, 1.2)
     assert lin["min_preview"] < mbr["min_preview"] <= lin["min_preview"] + 0.10
     # The tire-lag variant (sigma = |C|/K_ras from the bridge) closes the gap
     # there: measured 0.16 s.

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Any, Sequence
 
 from . import cli
 
@@ -36,13 +36,13 @@ G = 9.81  # the multibody model's own constant (vehicle_dynamics_mb)
 NAMES = {1: "Ford Escort", 2: "BMW 320i", 3: "VW Vanagon", 4: "semi-trailer truck"}
 
 
-def load_params(vehicle_id: int = 3):
+def load_params(vehicle_id: int = 3) -> Any:
     """A CommonRoad parameter set (1 Ford Escort, 2 BMW 320i, 3 VW Vanagon)."""
     from vehiclemodels.vehicle_parameters import setup_vehicle_parameters
     return setup_vehicle_parameters(vehicle_id=vehicle_id)
 
 
-def static_axle_loads(p) -> tuple[float, float]:
+def static_axle_loads(p: Any) -> tuple[float, float]:
     """Static vertical load of each axle, N: the equilibrium init_mb() starts
     the tires in (sprung mass split by a/b, unsprung mass on its axle)."""
     f = p.m_s * G * p.b / (p.a + p.b) + p.m_uf * G
@@ -50,12 +50,12 @@ def static_axle_loads(p) -> tuple[float, float]:
     return f, r
 
 
-def mean_track(p) -> float:
+def mean_track(p: Any) -> float:
     """Track the normalisation uses: front and rear tracks weighted by the
     static axle loads, so that the lateral centre of the vertical loads reaches
     exactly +-T/2 when one side carries all of it."""
     ff, fr = static_axle_loads(p)
-    return (ff * p.T_f + fr * p.T_r) / (ff + fr)
+    return float((ff * p.T_f + fr * p.T_r) / (ff + fr))
 
 
 @dataclass
@@ -66,7 +66,7 @@ class Derived:
     how: str
 
 
-def derive(p, name: str) -> list[Derived]:
+def derive(p: Any, name: str) -> list[Derived]:
     ff, fr = static_axle_loads(p)
     # Cornering stiffness: K_y = p_ky1 F_z is linear in F_z, so the axle sum
     # is p_ky1 times the axle load (negative: the paper's sign convention).
@@ -115,7 +115,7 @@ def derive(p, name: str) -> list[Derived]:
     ]
 
 
-def to_ini(p, vehicle_id: int) -> str:
+def to_ini(p: Any, vehicle_id: int) -> str:
     name = NAMES.get(vehicle_id, "CommonRoad vehicle %d" % vehicle_id)
     rows = derive(p, name)
     out = [

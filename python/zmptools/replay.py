@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Sequence
+from typing import Any, Callable, Container, IO, Iterable, Iterator, Sequence
 
 import can
 
@@ -18,6 +18,9 @@ from . import secoc
 from .dbc import Codec
 from .pacing import Pacer
 from .scenario import Scenario, add_scenario_args
+
+# (offset or timestamp in s, id, data) of each frame, in order
+Frames = Iterable[tuple[float, int, bytes]]
 
 EPILOG = """\
 examples:
@@ -51,7 +54,7 @@ def message(fid: int, data: bytes, channel: str, timestamp: float = 0.0) -> can.
                        is_extended_id=bool(fid & EFF), is_fd=len(data) > 8, channel=channel)
 
 
-def send_paced(bus: can.BusABC, frames, channel: str) -> Pacer:
+def send_paced(bus: can.BusABC, frames: Frames, channel: str) -> Pacer:
     """Send (offset_s, id, data) frames at start + offset, absolute schedule."""
     msgs = [(off, message(fid, data, channel)) for off, fid, data in frames]
     pacer = Pacer()
@@ -65,20 +68,23 @@ def send_paced(bus: can.BusABC, frames, channel: str) -> Pacer:
 class Lockstep:
     """What zmpd answered during a lockstep replay."""
 
-    def __init__(self):
-        self.ticks = []       # per IMU frame: (offset, status signals or None)
-        self.corrections = [] # (tick, signals)
-        self.diags = []       # signals of every ZMP_DIAG
-        self.unmatched = []   # (tick, signals): statuses that answered no IMU we sent
+    def __init__(self) -> None:
+        # per IMU frame: (offset, status signals or None)
+        self.ticks: list[tuple[float, dict[str, Any] | None]] = []
+        self.corrections: list[tuple[int, dict[str, Any]]] = []  # (tick, signals)
+        self.diags: list[dict[str, Any]] = []   # signals of every ZMP_DIAG
+        # (tick, signals): statuses that answered no IMU we sent
+        self.unmatched: list[tuple[int, dict[str, Any]]] = []
 
-    def states(self):
+    def states(self) -> list[int]:
         return [int(st["State"]) if st else -1 for _, st in self.ticks]
 
-    def first(self, states) -> float:
+    def first(self, states: Container[int]) -> float:
         return next((t for t, st in self.ticks if st and int(st["State"]) in states), -1.0)
 
 
-def send_lockstep(link, frames, timeout: float = 1.0, between=None) -> Lockstep:
+def send_lockstep(link: Any, frames: Frames, timeout: float = 1.0,
+                  between: Callable[[int, Any], None] | None = None) -> Lockstep:
     """Send (offset, id, data) frames in order; after each IMU frame wait for
     the ZMP_STATUS echoing its counter (received after it was sent), so no
     frame ever crosses a tick, whatever the machine's speed.  between(k,
@@ -113,7 +119,7 @@ def send_lockstep(link, frames, timeout: float = 1.0, between=None) -> Lockstep:
     return res
 
 
-def write_candump(f, frames, channel: str) -> int:
+def write_candump(f: IO[str], frames: Frames, channel: str) -> int:
     """The can-utils `candump -L` format, exactly: (sec.usec) iface ID#DATA,
     ID##0DATA for a CAN FD frame (python-can's .log writer appends a
     direction flag candump does not)."""
@@ -128,7 +134,7 @@ def write_candump(f, frames, channel: str) -> int:
     return n
 
 
-def write_log(path: str, frames, channel: str) -> int:
+def write_log(path: str, frames: Frames, channel: str) -> int:
     if path == "-":
         return write_candump(sys.stdout, frames, channel)
     if path.endswith(".log"):
@@ -142,7 +148,7 @@ def write_log(path: str, frames, channel: str) -> int:
     return n
 
 
-def log_frames(path: str):
+def log_frames(path: str) -> Iterator[tuple[float, int, bytes]]:
     """(offset from the first frame, id, data) of a recorded log's data frames."""
     t_first = None
     for m in cli.read_log(path):
@@ -154,7 +160,7 @@ def log_frames(path: str):
                bytes(m.data))
 
 
-def signed(frames, signer):
+def signed(frames: Frames, signer: secoc.Signer) -> Iterator[tuple[float, int, bytes]]:
     """The frames with every classical input payload replaced by its secured
     CAN FD frame, signed in order with the signer's freshness."""
     for t, fid, data in frames:
@@ -190,7 +196,7 @@ def _main(argv: Sequence[str] | None) -> int:
     channel = a.channel or a.iface or "vcan0"
 
     if a.log:
-        frames = log_frames(a.log)
+        frames: Frames = log_frames(a.log)
     else:
         from .script import ScriptError
         try:

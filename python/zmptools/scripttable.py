@@ -11,20 +11,20 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
-from typing import Sequence
+from typing import Iterable, Sequence
 
 
-def fmt(v, spec=".2f", none="-"):
+def fmt(v: float | None, spec: str = ".2f", none: str = "-") -> str:
     if v is None or v != v:
         return none
     return format(v, spec)
 
 
-def when(t) -> str:
+def when(t: float | None) -> str:
     return "none" if t is None or t != t or t < 0 else f"{t:.2f} s"
 
 
-def table(lines) -> str:
+def table(lines: Iterable[str]) -> str:
     rows = [json.loads(x) for x in lines if x.strip()]
     rows = [r for r in rows if r["test"].startswith("script_")]
     out = ["| script | trigger (zmpd / library) | peak \\|yZMP\\| with zmpd | library | "
@@ -40,7 +40,7 @@ def table(lines) -> str:
     return "\n".join(out) + "\n"
 
 
-def min_preview(cli: str, vehicle: str, series: str, args: list[str]) -> dict:
+def min_preview(cli: str, vehicle: str, series: str, args: list[str]) -> dict[str, str]:
     """`zmp sim --input SERIES --format min-preview`'s one row."""
     r = subprocess.run([cli, "sim", "--vehicle", vehicle, "--input", series, *args,
                         "--format", "min-preview"], capture_output=True, text=True, check=True)
@@ -60,7 +60,7 @@ def preview_row(cli: str, vehicle: str, path: Path, tmp: Path) -> str:
         res.append(min_preview(cli, vehicle, str(f), s.guard.sim_args()))
     speeds = [r[2] for r in rows]
 
-    def cell(r):
+    def cell(r: dict[str, str]) -> str:
         if r["status"] != "found":
             return r["status"].replace("_", " ")
         return f"{float(r['min_preview_s']):.2f} s ({float(r['peak_at_min_preview']):.3f})"

@@ -19,13 +19,18 @@ The CMAC is the `cryptography` package's (OpenSSL), never our own AES.
 """
 from __future__ import annotations
 
+import argparse
 import hmac
 import os
 import stat
 from dataclasses import dataclass, field
+from typing import Iterable, TYPE_CHECKING
 
 from cryptography.hazmat.primitives.ciphers import algorithms
 from cryptography.hazmat.primitives.cmac import CMAC
+
+if TYPE_CHECKING:
+    from .dbc import Codec
 
 PAYLOAD = 8
 KEY_LEN = 16
@@ -47,7 +52,7 @@ class Profile:
     mac_len: int = 6
     window: int = 1 << 15
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not 1 <= self.fv_len <= 4 or not 4 <= self.mac_len <= 8:
             raise SecocError(f"freshness {self.fv_len} / MAC {self.mac_len} bytes: "
                              "must be 1-4 / 4-8")
@@ -91,7 +96,7 @@ def fv_rebuild(last: int, low: int, fv_len: int) -> int:
 
 
 def verify(key: bytes, fid: int, data: bytes, last: int, profile: Profile = Profile(),
-           eff: bool = False):
+           eff: bool = False) -> tuple[str, int | None, bytes | None]:
     """(verdict, full freshness or None, payload or None) of a received frame
     against the last accepted freshness of its id.  Changes nothing."""
     data = bytes(data)
@@ -177,12 +182,13 @@ class Store:
     after a restart.  path None: in memory (offline, tests)."""
     path: str | None = None
     reserve: int = RESERVE_DEFAULT
-    bound: dict = field(default_factory=dict)    # (dir, id) -> persisted bound
-    value: dict = field(default_factory=dict)    # TX: next to send; RX: last accepted
+    bound: dict[tuple[str, int], int] = field(default_factory=dict)    # (dir, id) -> persisted bound
+    value: dict[tuple[str, int], int] = field(default_factory=dict)    # TX: next to send; RX: last accepted
     writes: int = 0
 
     @classmethod
-    def open(cls, path: str | None, channels, reserve: int = RESERVE_DEFAULT) -> "Store":
+    def open(cls, path: str | None, channels: Iterable[tuple[str, int]],
+             reserve: int = RESERVE_DEFAULT) -> "Store":
         st = cls(path, reserve)
         if path and os.path.exists(path):
             with open(path) as f:
@@ -258,7 +264,8 @@ class _Party:
     memory)."""
     direction = ""
 
-    def __init__(self, key: bytes, ids, store=None, profile: Profile = Profile(),
+    def __init__(self, key: bytes, ids: Iterable[int], store: Store | str | None = None,
+                 profile: Profile = Profile(),
                  reserve: int = RESERVE_DEFAULT):
         self.key, self.profile, self.ids = key, profile, set(ids)
         self.store = store if isinstance(store, Store) else \
@@ -270,7 +277,8 @@ class Signer(_Party):
     ("tx" in the store)."""
     direction = "tx"
 
-    def __init__(self, key: bytes, ids, store=None, profile: Profile = Profile(),
+    def __init__(self, key: bytes, ids: Iterable[int], store: Store | str | None = None,
+                 profile: Profile = Profile(),
                  reserve: int = RESERVE_DEFAULT):
         super().__init__(key, ids, store, profile, reserve)
         self.signed = 0
@@ -285,19 +293,21 @@ class Verifier(_Party):
     rejects and why."""
     direction = "rx"
 
-    def __init__(self, key: bytes, ids, store=None, profile: Profile = Profile(),
+    def __init__(self, key: bytes, ids: Iterable[int], store: Store | str | None = None,
+                 profile: Profile = Profile(),
                  reserve: int = RESERVE_DEFAULT):
         super().__init__(key, ids, store, profile, reserve)
         self.accepted = 0
         self.rejected: dict[str, int] = {}
 
-    def check(self, fid: int, data: bytes):
+    def check(self, fid: int, data: bytes) -> tuple[str, bytes | None]:
         """(verdict, payload): payload only when authentic (then its
         freshness is consumed)."""
         v, fv, payload = verify(self.key, fid, data, self.store.last_rx(fid), self.profile)
         if v != OK:
             self.rejected[v] = self.rejected.get(v, 0) + 1
             return v, None
+        assert fv is not None   # an authentic frame has its freshness
         self.store.accept_rx(fid, fv)
         self.accepted += 1
         return OK, payload
@@ -311,7 +321,7 @@ INPUTS = ("STEERING", "VEHICLE_SPEED", "IMU", "IMU_ATTITUDE", "ROAD")
 OUTPUTS = ("ZMP_STATUS", "ZMP_CORRECTION", "ZMP_DIAG", "ZMP_DIAG2")
 
 
-def add_args(ap) -> None:
+def add_args(ap: argparse.ArgumentParser) -> None:
     g = ap.add_argument_group("authenticated frames (zmpd [secoc])")
     g.add_argument("--secoc-key", metavar="FILE",
                    help="key file (mode 0600, lines 'ID HEX32'): sign the inputs, and "
@@ -326,7 +336,8 @@ def add_args(ap) -> None:
                    help="with --secoc-key: send the inputs classical (zmpd mode = outputs)")
 
 
-def from_args(a, codec=None, sign: bool = True, verify: bool = True):
+def from_args(a: argparse.Namespace, codec: Codec | None = None, sign: bool = True,
+              verify: bool = True) -> tuple[Signer | None, Verifier | None]:
     """(Signer or None, Verifier or None) for the options of add_args.  The
     ids are zmp.dbc's (codec, default a fresh Codec): the messages zmpd's
     [secoc] signs and verifies."""

@@ -11,8 +11,10 @@ checks a frame goes through Codec.
 from __future__ import annotations
 
 import os
+from typing import Any, cast
 
 import cantools
+from cantools.database.can import Database, Message
 
 from . import paths
 
@@ -40,7 +42,7 @@ def crc8_bytes(data: bytes) -> int:
     return c ^ 0xFF
 
 
-def frame_crc(frame_id: int, data: bytes) -> int:
+def frame_crc(frame_id: int, data: bytes | bytearray) -> int:
     """The Crc byte of a frame: over id low, id high, then data[1..7]."""
     return crc8_bytes(bytes((frame_id & 0xFF, (frame_id >> 8) & 0xFF)) + bytes(data[1:8]))
 
@@ -74,28 +76,29 @@ class Codec:
     maintained per message."""
 
     def __init__(self, path: str | None = None):
-        self.db = cantools.database.load_file(path or dbc_path())
-        self._next = {}
+        # load_file may also return a diagnostics database (a .cdd): ours is a DBC
+        self.db = cast(Database, cantools.database.load_file(path or dbc_path()))
+        self._next: dict[str, int] = {}
 
-    def message(self, name: str):
+    def message(self, name: str) -> Message:
         return self.db.get_message_by_name(name)
 
     def frame_id(self, name: str) -> int:
-        return self.message(name).frame_id
+        return int(self.message(name).frame_id)
 
     def cycle_s(self, name: str) -> float:
         """GenMsgCycleTime of a message in seconds."""
         ct = self.message(name).cycle_time
         if not ct:
             raise ValueError(f"{name} has no GenMsgCycleTime")
-        return ct / 1000.0
+        return float(ct / 1000.0)
 
-    def encode(self, name: str, signals: dict, counter: int | None = None) -> tuple[int, bytes]:
+    def encode(self, name: str, signals: dict[str, Any], counter: int | None = None) -> tuple[int, bytes]:
         """(id, 8 bytes) with the next Counter of this message (or the one
         given, which the following frames then continue from) and its Crc.  Values are clamped to the signal's range, as a
         real sensor saturates."""
         msg = self.message(name)
-        vals = {"Crc": 0, "Counter": 0}
+        vals: dict[str, Any] = {"Crc": 0, "Counter": 0}
         for s in msg.signals:
             if s.name in ("Crc", "Counter"):
                 continue
@@ -113,8 +116,8 @@ class Codec:
         self._next[name] = (counter + 1) & 0x0F
         return msg.frame_id, protect(msg.frame_id, data, counter)
 
-    def decode(self, frame_id: int, data: bytes, choices: bool = False) -> tuple[str, dict]:
+    def decode(self, frame_id: int, data: bytes, choices: bool = False) -> tuple[str, dict[str, Any]]:
         """(message name, signals) of a frame; KeyError for an unknown id."""
         msg = self.db.get_message_by_frame_id(frame_id)
-        return msg.name, msg.decode(bytes(data), decode_choices=choices,
-                                    scaling=True)
+        sig: dict[str, Any] = msg.decode(bytes(data), decode_choices=choices, scaling=True)  # type: ignore[assignment]  # one frame decodes to a dict
+        return msg.name, sig

@@ -71,7 +71,7 @@ def measure(iface, codec, n, responders, timeout=2.0):
     status = codec.frame_id("ZMP_STATUS")
     s = open_raw(iface, [imu] + list(responders))
     s.settimeout(timeout)
-    lat = {r: [] for r in responders}
+    lat: dict[int, list[float | None]] = {r: [] for r in responders}
     lost = {r: 0 for r in responders}
     try:
         for k in range(n):
@@ -143,6 +143,7 @@ def start(cmd, ready_text, log):
                          stderr=log, text=True)
     deadline = time.monotonic() + 60
     if ready_text == "ready":
+        assert p.stdout is not None   # a pipe: asked for above
         line = p.stdout.readline()
         if line.strip() != "ready":
             raise RuntimeError(f"{cmd[0]} did not start")
@@ -264,6 +265,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         pm = subprocess.Popen([sys.executable, "-m", "zmptools.latency", "--python-monitor",
                                a.iface, str(a.python_frames + 100)],
                               stdout=subprocess.PIPE, text=True)
+        assert pm.stdout is not None
         if pm.stdout.readline().strip() != "ready":
             raise RuntimeError("python monitor did not start")
         try:

@@ -123,7 +123,7 @@ class MultibodyVehicle:
         self.h_sr = self.p.h_s - 0.5 * (self.p.h_raf + self.p.h_rar)
         self.half_track = 0.5 * bridge.mean_track(self.p)
         self.stats = SteerStats()
-        self._last_target = None
+        self._last_target: float | None = None
         self.t = 0.0
         self.brake_wheel, self.brake_force, self.coasting = 0, 0.0, False
         key = (id(self.p), speed, dt)

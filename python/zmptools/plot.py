@@ -16,7 +16,7 @@ import csv
 import math
 import sys
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Any, Callable, Sequence
 
 from . import cli
 
@@ -30,8 +30,8 @@ class Run:
     """Named series, each with its own time base: a bus log's messages come
     at different rates.  kind: log, sim or plant."""
     kind: str
-    series: dict = field(default_factory=dict)     # name -> (times, values)
-    state_names: tuple = ZMPD_STATES
+    series: dict[str, tuple[list[float], list[Any]]] = field(default_factory=dict)  # name -> (times, values)
+    state_names: tuple[str, ...] = ZMPD_STATES
     horizon: float | None = None
 
     def has(self, name: str) -> bool:
@@ -88,7 +88,7 @@ def read_csv(path: str, kind: str) -> Run:
     return run
 
 
-def _numeric(vals) -> bool:
+def _numeric(vals: Sequence[str]) -> bool:
     try:
         float(vals[0])
         return True
@@ -152,10 +152,11 @@ def read_run(path: str) -> Run:
     return read_log(path) if kind == "log" else read_csv(path, kind)
 
 
-def _first(run: Run, name: str, pred):
+def _first(run: Run, name: str, pred: Callable[[Any], bool]) -> float | None:
     if not run.has(name):
         return None
-    return next((t for t, v in zip(*run.series[name]) if pred(v)), None)
+    found: float | None = next((t for t, v in zip(*run.series[name]) if pred(v)), None)
+    return found
 
 
 def trigger_time(run: Run) -> float | None:
@@ -174,7 +175,8 @@ def correction_span(run: Run) -> tuple[float, float] | None:
 
 def panels_for(runs: list[tuple[str, Run]]) -> list[str]:
     """The panels some run has data for, in the figure's order."""
-    have = lambda *names: any(r.has(n) for _, r in runs for n in names)  # noqa: E731
+    def have(*names: str) -> bool:
+        return any(r.has(n) for _, r in runs for n in names)
     out = []
     if have("steer_rad", "driver_rad", "corr_request_rad"):
         out.append("steer")
@@ -204,7 +206,7 @@ def plot(runs: list[tuple[str, Run]], out: str, title: str = "") -> list[str]:
     main_label, main = runs[0]
     colors = ["C0", "C3", "C2"]
 
-    def line(a, run, name, scale=1.0, **kw):
+    def line(a: Any, run: Run, name: str, scale: float = 1.0, **kw: Any) -> None:
         if run.has(name):
             t, v = run.series[name]
             a.plot(t, [x * scale for x in v], **kw)
@@ -307,7 +309,7 @@ def _main(argv: Sequence[str] | None) -> int:
     a = ap.parse_args(argv)
     labels = a.labels.split(",")
 
-    def read(path):
+    def read(path: str) -> Run:
         try:
             return read_run(path)
         except UnicodeDecodeError:

@@ -640,14 +640,14 @@ class Stepper:
         """Braking: the yaw moment as a third input (zmp_stepper_add_yaw_moment)."""
         _check(lib().zmp_stepper_add_yaw_moment(self._mem), "zmp_stepper_add_yaw_moment")
 
-    def yzmp_mz(self, x, u, mz: float) -> tuple[float, float]:
+    def yzmp_mz(self, x: Sequence[float], u: Sequence[float], mz: float) -> tuple[float, float]:
         """yzmp() with the yaw moment mz (N m) held as well."""
         a, b = _D(), _D()
         lib().zmp_stepper_yzmp_mz(self._mem, self._load(x), (_D * NU)(*u), mz, ctypes.byref(a),
                                   ctypes.byref(b))
         return a.value, b.value
 
-    def step_mz(self, x, u, mz: float) -> list[float]:
+    def step_mz(self, x: Sequence[float], u: Sequence[float], mz: float) -> list[float]:
         lib().zmp_stepper_step_mz(self._mem, self._load(x), (_D * NU)(*u), mz, self._xn)
         return list(self._xn[:self.nx])
 

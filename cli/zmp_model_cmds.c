@@ -59,7 +59,7 @@ static int steady_norm(const zmp_model *m, double d, double b, double *y, double
     if (rc != ZMP_OK)
         return rc;
     *y /= m->half_track;
-    *ay = m->u * x[ZMP_X_R]; /* Vdot = 0 in a steady turn */
+    *ay = m->speed * x[ZMP_X_R]; /* Vdot = 0 in a steady turn */
     return ZMP_OK;
 }
 

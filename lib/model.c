@@ -111,7 +111,7 @@ int zmp_model_build(const zmp_vehicle *v, zmp_model_kind kind, double u, zmp_mod
     memset(&m, 0, sizeof m);
     m.kind = kind;
     m.nx = kind == ZMP_MODEL_ROLL_LAG ? ZMP_NX_LAG : ZMP_NX;
-    m.u = u;
+    m.speed = u;
     m.half_track = 0.5 * v->t_r;
     m.g = v->g;
 
@@ -168,7 +168,7 @@ int zmp_model_build(const zmp_vehicle *v, zmp_model_kind kind, double u, zmp_mod
  * via c_acc, their derivatives). */
 int zmp_model_yaw_moment(const zmp_vehicle *v, const zmp_model *m, zmp_model *out)
 {
-    if (!v || !m || !out || !(m->u > 0.0))
+    if (!v || !m || !out || !(m->speed > 0.0))
         return ZMP_E_INVAL;
     const int rigid = m->kind == ZMP_MODEL_RIGID;
     double M[4 * 4], e[4] = { 0, 0, 1.0, 0 };
@@ -355,7 +355,7 @@ int zmp_sensor_rows(const zmp_model *m, double accel_x, double accel_z,
     for (int k = 0; k < ZMP_NU; k++)
         D[ZMP_Z_LAT_ACCEL][k] =
             m->B[ZMP_X_V][k] + accel_x * m->B[ZMP_X_R][k] + accel_z * m->B[ZMP_X_PHIDOT][k];
-    C[ZMP_Z_LAT_ACCEL][ZMP_X_R] += m->u;
+    C[ZMP_Z_LAT_ACCEL][ZMP_X_R] += m->speed;
     if (m->kind != ZMP_MODEL_RIGID)
         C[ZMP_Z_LAT_ACCEL][ZMP_X_PHI] -= m->g;
     D[ZMP_Z_LAT_ACCEL][ZMP_U_BANK] -= m->g;

@@ -21,7 +21,7 @@ static int build_node(const zmp_stepper *s, double U, zmp_speed_node *n)
         (rc = zmp_preview_rows(&m, 0.0, ZMP_BP_EXACT, &n->now)) != ZMP_OK ||
         (rc = zmp_preview_rows(&m, s->preview, ZMP_BP_EXACT, &n->prev)) != ZMP_OK)
         return rc;
-    n->u = U;
+    n->speed = U;
     if (!s->yaw_moment)
         return ZMP_OK;
     /* the moment model's input 1 is M_z: its columns beside the bank's */
@@ -148,7 +148,7 @@ int zmp_stepper_set_speed(zmp_stepper *s, double U)
             return rc;
         blend(a, b, w, &s->cur);
     }
-    s->cur.u = U;
+    s->cur.speed = U;
     s->speed = U;
     return ZMP_OK;
 }

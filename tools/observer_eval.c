@@ -94,7 +94,7 @@ static double steer_per_accel(const zmp_model *m)
     const double u[ZMP_NU] = { 1.0, 0.0 };
     if (zmp_model_steady(m, u, x) != ZMP_OK)
         return NAN;
-    double ay = m->B[ZMP_X_V][0] + m->u * x[ZMP_X_R];
+    double ay = m->B[ZMP_X_V][0] + m->speed * x[ZMP_X_R];
     for (int j = 0; j < m->nx; j++)
         ay += m->A[ZMP_X_V][j] * x[j];
     return 1.0 / ay;

@@ -453,7 +453,7 @@ ZMP_API int zmp_sensor_rows(const zmp_model *m, double accel_x, double accel_z,
 #endif
 
 typedef struct zmp_speed_node {
-    double u; /* speed, m/s */
+    double speed; /* m/s */
     double ad[ZMP_NX_MAX][ZMP_NX_MAX], bd[ZMP_NX_MAX][ZMP_NU];
     zmp_rows now, prev; /* T = 0 and T = preview */
     /* With the yaw moment (zmp_stepper_add_yaw_moment): its ZOH column and

@@ -175,8 +175,8 @@ typedef enum zmp_model_kind {
  * linearised for the rigid model), all for one speed U. */
 typedef struct zmp_model {
     zmp_model_kind kind;
-    int nx;   /* 6 or 8 */
-    double u; /* longitudinal speed, m/s */
+    int nx;       /* 6 or 8 */
+    double speed; /* longitudinal speed U, m/s (u is the input [delta phi_t]) */
     double A[ZMP_NX_MAX][ZMP_NX_MAX];
     double B[ZMP_NX_MAX][ZMP_NU];
     double c_acc[ZMP_NX_MAX]; /* weights on xdot */

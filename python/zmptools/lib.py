@@ -66,7 +66,7 @@ class Vehicle(ctypes.Structure):
 
 
 class Model(ctypes.Structure):
-    _fields_ = [("kind", _I), ("nx", _I), ("u", _D),
+    _fields_ = [("kind", _I), ("nx", _I), ("speed", _D),
                 ("A", (_D * NX_MAX) * NX_MAX), ("B", (_D * NU) * NX_MAX),
                 ("c_acc", _D * NX_MAX), ("c_pos", _D * NX_MAX),
                 ("d_pos", _D * NU), ("half_track", _D), ("g", _D)]

@@ -21,8 +21,9 @@ STRUCTS = {
     "zmp_search_result": z.SearchResult, "zmp_brake_request": z.BrakeRequest,
 }
 # offsetof checks of the fields most likely to drift
-OFFSETS = [("zmp_model", "half_track"), ("zmp_sim_config", "correction_duration"),
-           ("zmp_sim_config", "driver"), ("zmp_guard", "t_trigger"),
+OFFSETS = [("zmp_model", "half_track"), ("zmp_model", "speed"),
+           ("zmp_sim_config", "correction_duration"), ("zmp_sim_config", "driver"),
+           ("zmp_guard", "t_trigger"),
            ("zmp_sim_sample", "x"), ("zmp_vehicle", "sigma_r"), ("zmp_error", "message"),
            ("zmp_guard", "from"), ("zmp_guard", "brake_blocked"),
            ("zmp_guard_config", "brake_duration")]   # a Python keyword: the binding spells it from_

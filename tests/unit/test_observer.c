@@ -93,7 +93,7 @@ static void measure(const zmp_model *m, const double *x, const double u[ZMP_NU],
         vdot += m->A[ZMP_X_V][j] * x[j];
     z[ZMP_Z_YAW_RATE] = x[ZMP_X_R];
     z[ZMP_Z_ROLL_RATE] = x[ZMP_X_PHIDOT];
-    z[ZMP_Z_LAT_ACCEL] = vdot + m->u * x[ZMP_X_R] - veh.g * (x[ZMP_X_PHI] + u[ZMP_U_BANK]);
+    z[ZMP_Z_LAT_ACCEL] = vdot + m->speed * x[ZMP_X_R] - veh.g * (x[ZMP_X_PHI] + u[ZMP_U_BANK]);
     z[ZMP_Z_ROLL] = x[ZMP_X_PHI];
 }
 

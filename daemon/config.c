@@ -55,8 +55,7 @@ int zmpd_seccomp_parse(const char *s)
 }
 
 /* The library's one table of names; counter-only (Fig. 12b) is an analysis
- * case, not something to run on a truck, and the brake strategies wait for
- * zmpd to carry a brake request on the bus. */
+ * case, not something to run on a truck. */
 const char *zmpd_strategy_name(zmp_strategy s)
 {
     return s == ZMP_STRATEGY_COUNTER_ONLY ? "?" : zmp_strategy_name(s);
@@ -65,8 +64,7 @@ const char *zmpd_strategy_name(zmp_strategy s)
 int zmpd_strategy_parse(const char *s)
 {
     zmp_strategy st;
-    if (zmp_strategy_parse(s, &st) != ZMP_OK || st == ZMP_STRATEGY_COUNTER_ONLY ||
-        st == ZMP_STRATEGY_BRAKE || st == ZMP_STRATEGY_BRAKE_STEER)
+    if (zmp_strategy_parse(s, &st) != ZMP_OK || st == ZMP_STRATEGY_COUNTER_ONLY)
         return -1;
     return (int)st;
 }
@@ -122,6 +120,9 @@ static const dkey dkeys[] = {
     { "guard", "duration", OFF(guard.duration), 0.01, 10.0 },
     { "guard", "counter_amplitude", OFF(guard.counter_amplitude), 0.0, 0.8 },
     { "guard", "rest", OFF(guard.rest), -0.8, 0.8 },
+    { "guard", "brake_force_max", OFF(guard.brake_force_max), 0.0, 60000.0 },
+    { "guard", "brake_tau", OFF(guard.brake_tau), 0.01, 2.0 },
+    { "guard", "brake_duration", OFF(guard.brake_duration), 0.01, 60.0 },
     { "observer", "q_steer", OFF(observer.q_steer), 0.0, 1e12 },
     { "observer", "q_lateral", OFF(observer.q_lateral), 0.0, 1e15 },
     { "observer", "q_roll", OFF(observer.q_roll), 0.0, 1e15 },
@@ -214,7 +215,9 @@ int zmpd_config_set(zmpd_config *c, const char *section, const char *key, const 
         if (strcmp(key, "strategy") == 0) {
             int s = zmpd_strategy_parse(value);
             if (s < 0) {
-                snprintf(err, errlen, "strategy: '%s' is not return, counter, mpc or none", value);
+                snprintf(err, errlen,
+                         "strategy: '%s' is not return, counter, mpc, brake, brake+steer or none",
+                         value);
                 return -1;
             }
             c->guard.strategy = (zmp_strategy)s;
@@ -367,6 +370,13 @@ int zmpd_config_load_binding(zmpd_config *c, zmpd_binding *b, char *err, size_t 
     }
     if (zmpd_binding_load(c->binding, b, err, errlen) < 0)
         return -1;
+    const int brake =
+        c->guard.strategy == ZMP_STRATEGY_BRAKE || c->guard.strategy == ZMP_STRATEGY_BRAKE_STEER;
+    if (brake && !(b->out_set & (1u << ZMPD_OUT_BRAKE))) {
+        snprintf(err, errlen, "%s: [output]: brake: missing (strategy %s sends ZMP_BRAKE_REQUEST)",
+                 c->binding, zmpd_strategy_name(c->guard.strategy));
+        return -1;
+    }
     c->bind = b;
     return 0;
 }
@@ -389,5 +399,13 @@ int zmpd_config_check(const zmpd_config *c, char *err, size_t errlen)
     }
     if (zmpd_auth_config_check(&c->secoc, err, errlen) < 0)
         return -1;
+    /* A strategy this libzmp's guard cannot run (brake+steer before its
+     * two-input MPC) is a configuration error, not a start-up failure. */
+    zmp_guard g;
+    if (zmp_guard_init(&g, &c->guard) != ZMP_OK) {
+        snprintf(err, errlen, "strategy %s: not available in this libzmp's guard",
+                 zmpd_strategy_name(c->guard.strategy));
+        return -1;
+    }
     return 0;
 }

@@ -183,7 +183,7 @@ check-daemon-cli: $(ZMPD)
 	@mkdir -p $(ZMPD_TEST_DIR)
 	@$(ZMPD) --version | grep -q '^zmpd [0-9]'
 	@$(ZMPD) --help | grep -q 'Examples:'
-	@set -e; for a in "--bogus" "--horizon 9" "--strategy brake" "--config /nonexistent.ini" \
+	@set -e; for a in "--bogus" "--horizon 9" "--strategy counter-only" "--config /nonexistent.ini" \
 	        "--output x.log" "extra-arg" "--log-level loud"; do \
 	    rc=0; $(ZMPD) $$a >/dev/null 2>&1 || rc=$$?; \
 	    if [ $$rc -ne 2 ]; then echo "zmpd $$a: exit $$rc, want 2"; exit 1; fi; \

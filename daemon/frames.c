@@ -229,11 +229,13 @@ int zmpd_encode_correction(double steer_request, int active, int strategy, int f
         bad ? 0.0 : SAT(steer_request, ZMP_CORRECTION_STEER_REQUEST));
     c.active = active && !bad ? 1u : 0u;
     /* on the bus MPC is 3 (the DBC's maximum): the 2-bit signal has no room
-     * for the library's 4, and the library's 3 (counter-only) is no bus value */
+     * for the library's 4, and the library's 3 (counter-only) is no bus value;
+     * brake+steer's steering is the MPC's */
     _Static_assert(ZMP_DBC_ZMP_CORRECTION_STRATEGY_MAX == 3, "ZMP_CORRECTION.Strategy: 0..3");
-    c.strategy = (uint8_t)(strategy == ZMPD_STRATEGY_MPC    ? 3
-                           : strategy >= 0 && strategy <= 2 ? strategy
-                                                            : 0);
+    c.strategy =
+        (uint8_t)(strategy == ZMPD_STRATEGY_MPC || strategy == ZMPD_STRATEGY_BRAKE_STEER ? 3
+                  : strategy >= 0 && strategy <= 2                                       ? strategy
+                                                                                         : 0);
     c.fallback = fallback && c.active ? 1u : 0u;
     frame_init(f, id);
     (void)zmp_dbc_zmp_correction_pack(f->data, &c, sizeof f->data);

@@ -14,7 +14,9 @@
 #include <string.h>
 #include "monitor.h"
 
-_Static_assert(ZMPD_STRATEGY_MPC == ZMP_STRATEGY_MPC, "frames.h's copy of ZMP_STRATEGY_MPC");
+_Static_assert(ZMPD_STRATEGY_MPC == ZMP_STRATEGY_MPC && ZMPD_STRATEGY_BRAKE == ZMP_STRATEGY_BRAKE &&
+                   ZMPD_STRATEGY_BRAKE_STEER == ZMP_STRATEGY_BRAKE_STEER,
+               "frames.h's copies of libzmp's strategies");
 
 #define NS 1000000000LL
 /* Past this gap (a log pause, a clock step) the timers restart from now
@@ -80,6 +82,50 @@ static void send_correction(zmpd_monitor *m, double steer, int active, int64_t t
     emit(m, &f, t);
 }
 
+/* What each strategy drives: brake only brakes, brake+steer both. */
+static int steers(const zmpd_monitor *m)
+{
+    return m->cfg->guard.strategy != ZMP_STRATEGY_BRAKE;
+}
+
+static int brakes(const zmpd_monitor *m)
+{
+    return m->cfg->guard.strategy == ZMP_STRATEGY_BRAKE ||
+           m->cfg->guard.strategy == ZMP_STRATEGY_BRAKE_STEER;
+}
+
+static void send_brake(zmpd_monitor *m, const zmp_brake_request *r, int active, int64_t t)
+{
+    /* The wheel from the moment's sign: a front wheel pulled back turns the
+     * vehicle towards its own side, so a positive (counter-clockwise) moment
+     * is the left wheel's; the frame's Wheel and YawMomentRequest cannot
+     * disagree. */
+    const int side = r->mz > 0.0 ? 1 : (r->mz < 0.0 ? -1 : 0);
+    /* a request decayed to zero keeps naming its wheel */
+    m->brake_side = active ? (side ? side : m->brake_side) : 0;
+    const zmpd_brake_msg b = { .force = r->force,
+                               .mz = r->mz,
+                               .ax = r->ax,
+                               .side = m->brake_side,
+                               .active = active,
+                               .strategy = (int)m->cfg->guard.strategy };
+    zmpd_frame f;
+    if (zmpd_encode_brake(&b, m->ctr_brake, m->bind->out[ZMPD_OUT_BRAKE], &f))
+        bad_output(m, t, "brake request", "a release");
+    m->ctr_brake = (m->ctr_brake + 1) % ZMPD_E2E_COUNTER_MOD;
+    m->brake_active = active;
+    if (active)
+        m->interval2.braked = 1;
+    m->total.brake_out++;
+    emit(m, &f, t);
+}
+
+static void release_brakes(zmpd_monitor *m, int64_t t)
+{
+    const zmp_brake_request none = { 0.0, 0, 0.0, 0.0 };
+    send_brake(m, &none, 0, t);
+}
+
 static void set_state(zmpd_monitor *m, zmpd_state s, int64_t t, const char *why)
 {
     if (s == m->state)
@@ -92,12 +138,14 @@ static void set_state(zmpd_monitor *m, zmpd_state s, int64_t t, const char *why)
     m->state = s;
 }
 
-/* No correction now: hand steering back at once. */
+/* No correction now: hand steering and the brakes back at once. */
 static void hand_back(zmpd_monitor *m, int64_t t, const char *why)
 {
     zmp_guard_reset(&m->guard);
     if (m->corr_active)
         send_correction(m, m->q[ZMPD_Q_STEER], 0, t);
+    if (m->brake_active)
+        release_brakes(m, t);
     set_state(m, ZMPD_STATE_DEGRADED, t, why);
 }
 
@@ -169,6 +217,35 @@ static double limit_request(zmpd_monitor *m, double req, double t)
                  req, r, c->steer_limits.max, c->steer_limits.rate);
     }
     return r;
+}
+
+/* The same authority for the brake request, in BrakeForce (the yaw moment
+ * and deceleration scale with it); its amplitude is also bounded by
+ * max_decel x the vehicle's mass. */
+static void limit_brake(zmpd_monitor *m, zmp_brake_request *r, double t)
+{
+    const zmpd_config *c = m->cfg;
+    zmpd_authority a = c->brake_limits;
+    a.max = fmin(a.max, c->max_decel * m->tables->vehicle.m);
+    int first;
+    double f = zmpd_limiter_apply(&m->brake_lim, &a, r->force, t, c->imu_period, m->brake_active,
+                                  0.0, &first);
+    if (f < 0.0)
+        f = 0.0;
+    if (first) {
+        m->total.limited++;
+        m->interval2.limited++;
+        zmpd_log(ZMPD_LOG_WARNING,
+                 "brake request limited: %.0f N, sent %.0f N (max_brake_force %.0f N, "
+                 "max_brake_rate %.0f N/s)",
+                 r->force, f, a.max, a.rate);
+    }
+    if (f != r->force) {
+        const double k = r->force > 0.0 ? f / r->force : 0.0;
+        r->mz *= k;
+        r->ax *= k;
+        r->force = f;
+    }
 }
 
 /* ---- the IMU sample ------------------------------------------------------ */
@@ -333,6 +410,7 @@ static void on_sample(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
     if (out.triggered) {
         m->total.triggers++;
         zmpd_limiter_start(&m->steer_lim, t, steer);
+        zmpd_limiter_start(&m->brake_lim, t, 0.0);
         zmpd_log(ZMPD_LOG_INFO, "correction %s started at t=%.3f s: previewed yZMP %.3f",
                  zmpd_strategy_name(m->cfg->guard.strategy), t, y_prev);
     }
@@ -343,24 +421,40 @@ static void on_sample(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
                          "full-authority fallback",
                          m->mpc.cfg.y_max);
     }
-    if (out.active && zmpd_limiter_expired(&m->steer_lim, &m->cfg->steer_limits, t)) {
+    const int steering = steers(m), braking = brakes(m);
+    const int steer_over =
+        steering && zmpd_limiter_expired(&m->steer_lim, &m->cfg->steer_limits, t);
+    const int brake_over = braking && zmpd_limiter_expired(&m->brake_lim, &m->cfg->brake_limits, t);
+    if (out.active && (steer_over || brake_over)) {
         /* Authority in time: hand back, however the guard sees it. */
         zmp_guard_reset(&m->guard);
         out.active = 0;
         m->limit_block = 1;
         m->total.limited++;
         m->interval2.limited++;
-        zmpd_log(ZMPD_LOG_WARNING,
-                 "correction ended by the duration limit (%.2f s): "
-                 "steering handed back",
-                 m->cfg->steer_limits.duration);
+        zmpd_log(ZMPD_LOG_WARNING, "%s ended by the duration limit (%.2f s): %s handed back",
+                 steer_over ? "correction" : "brake request",
+                 steer_over ? m->cfg->steer_limits.duration : m->cfg->brake_limits.duration,
+                 braking && steering ? "steering and brakes"
+                 : steering          ? "steering"
+                                     : "brakes");
     }
-    if (out.active) {
+    if (out.active && steering) {
         double req = zmp_guard_command(&m->guard, t + m->cfg->imu_period, steer);
         m->corr_fallback = out.infeasible;
         send_correction(m, limit_request(m, req, t), 1, t_ns);
     } else if (m->corr_active) {
         send_correction(m, steer, 0, t_ns);
+    }
+    if (out.active && braking) {
+        /* what the brakes hold one IMU period on, as the steering request */
+        zmp_brake_request br;
+        if (zmp_guard_brake(&m->guard, &md->vehicle, t + m->cfg->imu_period, &br) != ZMP_OK)
+            br = (zmp_brake_request){ NAN, 0, NAN, NAN };
+        limit_brake(m, &br, t);
+        send_brake(m, &br, 1, t_ns);
+    } else if (m->brake_active) {
+        release_brakes(m, t_ns);
     }
     zmpd_state s = out.active    ? ZMPD_STATE_INTERVENING
                    : out.warning ? ZMPD_STATE_WARNING
@@ -650,6 +744,7 @@ static void send_diag(zmpd_monitor *m, int64_t t)
     d2.fault_rate = (faults & ZMPD_FAULT_RATE) != 0;
     d2.fault_plausibility = (faults & ZMPD_FAULT_PLAUSIBILITY) != 0;
     d2.fault_intrusion = (faults & ZMPD_FAULT_INTRUSION) != 0;
+    d2.braked = d2.braked || m->brake_active;
     d2.unqualified = ~m->trust.have & ((1u << m->bind->n_msg) - 1);
     zmpd_encode_diag2(&d2, m->ctr_diag2, zmpd_diag2_id(m->bind->out[ZMPD_OUT_DIAG]), &f);
     m->ctr_diag2 = (m->ctr_diag2 + 1) % ZMPD_E2E_COUNTER_MOD;
@@ -793,7 +888,7 @@ void zmpd_monitor_log_stats(const zmpd_monitor *m)
              "stats: state=%s frames=%llu imu=%llu foreign=%llu bad_length=%llu "
              "bad_crc=%llu counter_jumps=%llu out_of_range=%llu stale=%llu "
              "bus_errors=%llu bus_off=%llu link_losses=%llu kernel_drops=%llu "
-             "tx_fail=%llu status=%llu correction=%llu diag=%llu degraded_imu=%llu "
+             "tx_fail=%llu status=%llu correction=%llu brake=%llu diag=%llu degraded_imu=%llu "
              "triggers=%llu intrusions=%llu forged_errors=%llu bad_time=%llu "
              "faults=%llu qualifying=%llu limited=%llu implausible=%llu "
              "auth_fail=%llu bad_out=%llu yzmp_now=%.3f yzmp_preview=%.3f",
@@ -804,13 +899,14 @@ void zmpd_monitor_log_stats(const zmpd_monitor *m)
              (unsigned long long)c->bus_errors, (unsigned long long)c->bus_off,
              (unsigned long long)c->link_losses, (unsigned long long)c->kernel_drops,
              (unsigned long long)c->tx_fail, (unsigned long long)c->status_out,
-             (unsigned long long)c->correction_out, (unsigned long long)c->diag_out,
-             (unsigned long long)c->degraded_imu, (unsigned long long)c->triggers,
-             (unsigned long long)c->intrusions, (unsigned long long)c->forged_errors,
-             (unsigned long long)c->bad_time, (unsigned long long)c->faults,
-             (unsigned long long)c->qualifying, (unsigned long long)c->limited,
-             (unsigned long long)c->implausible, (unsigned long long)c->auth_fail,
-             (unsigned long long)c->bad_out, m->last.yzmp_now, m->last.yzmp_preview);
+             (unsigned long long)c->correction_out, (unsigned long long)c->brake_out,
+             (unsigned long long)c->diag_out, (unsigned long long)c->degraded_imu,
+             (unsigned long long)c->triggers, (unsigned long long)c->intrusions,
+             (unsigned long long)c->forged_errors, (unsigned long long)c->bad_time,
+             (unsigned long long)c->faults, (unsigned long long)c->qualifying,
+             (unsigned long long)c->limited, (unsigned long long)c->implausible,
+             (unsigned long long)c->auth_fail, (unsigned long long)c->bad_out, m->last.yzmp_now,
+             m->last.yzmp_preview);
     if (m->auth) {
         const zmpd_auth *a = m->auth;
         zmpd_log(ZMPD_LOG_NOTICE,

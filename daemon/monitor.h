@@ -23,8 +23,8 @@
 typedef struct zmpd_counts {
     uint64_t frames, imu, foreign, bad_length, bad_crc, counter_jumps, out_of_range, stale,
         bus_errors, bus_off, link_losses, kernel_drops, tx_fail, status_out, correction_out,
-        diag_out, degraded_imu, triggers, mpc_fallbacks, intrusions, forged_errors, bad_time,
-        faults, qualifying, limited, implausible,
+        brake_out, diag_out, degraded_imu, triggers, mpc_fallbacks, intrusions, forged_errors,
+        bad_time, faults, qualifying, limited, implausible,
         auth_fail, /* secured inputs dropped (counted as BadCrc) */
         bad_out;   /* outputs with a NaN, sent as DEGRADED / hand-back */
 } zmpd_counts;
@@ -53,6 +53,9 @@ typedef struct zmpd_monitor {
                                the check has run (zmpd_plaus_warm) */
     /* Authority limits of the running correction (config [limits]). */
     zmpd_limiter steer_lim; /* the running correction's SteerRequest */
+    zmpd_limiter brake_lim; /* the running brake request's BrakeForce */
+    int brake_active;       /* last ZMP_BRAKE_REQUEST said Active ... */
+    int brake_side;         /* ... on this wheel (+1 left front, -1 right) */
     int limit_block;        /* ended by the duration limit: no new
                                one until |preview| < warn */
     zmpd_auth *auth;        /* NULL: classical frames (secoc off) */
@@ -75,7 +78,7 @@ typedef struct zmpd_monitor {
     unsigned faults_seen; /* fault bits last logged */
     uint64_t imu_samples; /* samples handled: the sample clock */
     int64_t period_ns, next_tick_ns, next_diag_ns;
-    unsigned ctr_status, ctr_corr, ctr_diag, ctr_diag2;
+    unsigned ctr_status, ctr_corr, ctr_brake, ctr_diag, ctr_diag2;
     unsigned imu_counter; /* the sample's counter (echoed) */
 
     zmpd_counts total;

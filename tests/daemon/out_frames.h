@@ -67,6 +67,25 @@ static inline corr_view corr_of(const zmpd_frame *f)
     return c;
 }
 
+typedef struct brake_view {
+    double force, mz, ax;
+    int active, strategy, wheel;
+} brake_view;
+
+static inline brake_view brake_of(const zmpd_frame *f)
+{
+    struct zmp_dbc_vehicle_zmp_brake_request_t m;
+    zmp_dbc_vehicle_zmp_brake_request_unpack(&m, f->data, 8);
+    brake_view b = { zmp_dbc_vehicle_zmp_brake_request_brake_force_decode(m.brake_force),
+                     zmp_dbc_vehicle_zmp_brake_request_yaw_moment_request_decode(
+                         m.yaw_moment_request),
+                     zmp_dbc_vehicle_zmp_brake_request_decel_request_decode(m.decel_request),
+                     m.active,
+                     m.strategy,
+                     m.wheel };
+    return b;
+}
+
 typedef struct diag_view {
     unsigned bad_length, bad_crc, counter_jumps, stale, out_of_range, bus_errors, overruns;
 } diag_view;
@@ -82,22 +101,22 @@ static inline diag_view diag_of(const zmpd_frame *f)
 
 typedef struct diag2_view {
     unsigned limited, intrusions, forged_errors, fault_sequence, fault_rate, fault_plausibility,
-        fault_intrusion, unqualified, implausible, bad_time;
+        fault_intrusion, unqualified, implausible, bad_time, braked;
 } diag2_view;
 
 static inline diag2_view diag2_of(const zmpd_frame *f)
 {
     struct zmp_dbc_vehicle_zmp_diag2_t m;
     zmp_dbc_vehicle_zmp_diag2_unpack(&m, f->data, 8);
-    diag2_view d = { m.limited,         m.intrusions,  m.forged_errors,
-                     m.fault_sequence,  m.fault_rate,  m.fault_plausibility,
-                     m.fault_intrusion, m.unqualified, m.implausible,
-                     m.bad_time };
+    diag2_view d = { m.limited,     m.intrusions,         m.forged_errors,   m.fault_sequence,
+                     m.fault_rate,  m.fault_plausibility, m.fault_intrusion, m.unqualified,
+                     m.implausible, m.bad_time,           m.braked };
     return d;
 }
 
 #define ID_STATUS 0x180u
 #define ID_CORR 0x0c0u
+#define ID_BRAKE 0x0c1u
 #define ID_DIAG 0x6f0u
 #define ID_DIAG2 0x6f1u
 

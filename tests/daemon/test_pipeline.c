@@ -741,6 +741,151 @@ static void test_mpc_authority_limits(void **state)
     zmpd_monitor_free(&x->mon);
 }
 
+/* The active brake requests of a run, in order, and where the first one
+ * and the release are. */
+typedef struct brake_run {
+    int n, releases, first, last, release;
+    double force[CAPTURE_MAX];
+} brake_run;
+
+static void brake_requests(const capture *c, brake_run *b)
+{
+    b->n = b->releases = 0;
+    b->first = b->last = b->release = -1;
+    for (int i = 0; i < c->n; i++) {
+        if (c->f[i].id != ID_BRAKE)
+            continue;
+        const brake_view v = brake_of(&c->f[i]);
+        if (v.active) {
+            if (b->first < 0)
+                b->first = i;
+            b->last = i;
+            b->force[b->n++] = v.force;
+        } else {
+            b->releases++;
+            b->release = i;
+        }
+    }
+}
+
+/* zmpd --strategy brake on the paper's manoeuvre: from the trigger on,
+ * after each IMU sample, a ZMP_BRAKE_REQUEST on the outer front wheel (the
+ * left: the manoeuvre turns right) whose yaw moment and deceleration are the
+ * force's, within the guard's cap; one release at the end; no steering
+ * correction; ZMP_DIAG2 says it braked; nothing allocates per frame. */
+static void test_strategy_brake(void **state)
+{
+    fixture *x = *state;
+    x->cfg.guard.strategy = ZMP_STRATEGY_BRAKE;
+    zmpd_sink sink = { capture_write, &x->out };
+    x->out.n = 0;
+    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->tables, sink), 0);
+    allocs = 0;
+    run_all(x);
+    assert_int_equal(allocs, 0);
+    assert_int_equal(count_id(&x->out, ID_CORR), 0);
+    static brake_run b;
+    brake_requests(&x->out, &b);
+    assert_true(b.n > 100);
+    assert_int_equal(b.releases, 1);
+    assert_true(b.release > b.last);
+    /* the request comes first, then the status of the same sample */
+    assert_int_equal(x->out.f[b.first + 1].id, ID_STATUS);
+    assert_int_equal(status_of(&x->out.f[b.first + 1]).state, ZMPD_STATE_INTERVENING);
+    const zmp_vehicle *v = &x->vehicle;
+    const double cap = ZMP_BRAKE_MU * v->m * v->g * v->b / (2.0 * (v->a + v->b));
+    double peak = 0.0;
+    for (int i = b.first; i <= b.last; i++) {
+        if (x->out.f[i].id != ID_BRAKE)
+            continue;
+        const brake_view r = brake_of(&x->out.f[i]);
+        assert_int_equal(r.strategy, 1);
+        assert_int_equal(r.wheel, 1);
+        assert_true(r.force <= cap + 2.0);
+        /* the resolutions: 2 N m, 0.01 m/s^2 */
+        assert_true(fabs(r.mz - r.force * 0.5 * v->t_r) <= 2.0 + 1.0);
+        assert_true(fabs(r.ax - r.force / v->m) <= 0.006);
+        peak = fmax(peak, r.force);
+    }
+    assert_true(peak > 0.9 * cap);
+    assert_true(x->mon.total.brake_out == (uint64_t)(b.n + b.releases));
+    int braked = 0;
+    for (int i = 0; i < x->out.n; i++)
+        if (x->out.f[i].id == ID_DIAG2)
+            braked += (int)diag2_of(&x->out.f[i]).braked;
+    assert_true(braked >= 1);
+    /* the first samples, before any braking, said not braked */
+    for (int i = 0; i < b.first; i++)
+        if (x->out.f[i].id == ID_DIAG2)
+            assert_int_equal(diag2_of(&x->out.f[i]).braked, 0);
+}
+
+/* [limits] bounds every brake request in force (and by max_decel x mass),
+ * in rate against the last one (from 0 at the start), and in duration;
+ * a cut request counts in Limited once. */
+static void test_brake_authority_limits(void **state)
+{
+    fixture *x = *state;
+    x->cfg.guard.strategy = ZMP_STRATEGY_BRAKE;
+    rerun(x);
+    assert_int_equal(x->mon.total.limited, 0); /* the defaults cut nothing */
+    static brake_run b;
+    x->cfg.brake_limits.max = 3000.0;
+    x->cfg.brake_limits.rate = 20000.0;
+    rerun(x);
+    brake_requests(&x->out, &b);
+    assert_true(b.n > 100);
+    assert_int_equal(x->mon.total.limited, 1);
+    for (int i = 0; i < b.n; i++) {
+        assert_true(b.force[i] <= 3000.0 + 2.0);
+        const double prev = i > 0 ? b.force[i - 1] : 0.0;
+        assert_true(fabs(b.force[i] - prev) <= 20000.0 * 0.01 + 2.0);
+    }
+    x->cfg.brake_limits = (zmpd_authority){ 20000.0, 2e5, 10.0 };
+    x->cfg.max_decel = 0.5;
+    rerun(x);
+    brake_requests(&x->out, &b);
+    for (int i = 0; i < b.n; i++)
+        assert_true(b.force[i] <= 0.5 * x->vehicle.m + 2.0);
+    x->cfg.max_decel = 10.0;
+    x->cfg.brake_limits.duration = 0.3;
+    rerun(x);
+    brake_requests(&x->out, &b);
+    const int64_t on = x->out.f[b.first].t_ns, off = x->out.f[b.release].t_ns;
+    assert_true(off - on >= 300 * MS && off - on <= 320 * MS);
+    assert_int_equal(x->mon.total.limited, x->mon.total.triggers);
+}
+
+/* A required input lost while braking releases the brakes at once, and no
+ * request follows while it re-qualifies: the steering correction's trust
+ * path. */
+static void test_brake_released_on_lost_input(void **state)
+{
+    fixture *x = *state;
+    x->cfg.guard.strategy = ZMP_STRATEGY_BRAKE;
+    rerun(x);
+    static brake_run b;
+    brake_requests(&x->out, &b);
+    const int64_t t_mid = x->out.f[b.first].t_ns + 200 * MS;
+    /* STEERING silent for 100 ms from there: stale after 3 cycles */
+    for (int i = 0; i < x->n_in; i++)
+        if (x->in[i].id == 0x101 && x->in[i].t_ns >= t_mid && x->in[i].t_ns < t_mid + 100 * MS)
+            x->in[i].id = 0x555;
+    rerun(x);
+    brake_requests(&x->out, &b);
+    int released = -1;
+    for (int i = 0; i < x->out.n && released < 0; i++)
+        if (x->out.f[i].id == ID_BRAKE && !brake_of(&x->out.f[i]).active &&
+            x->out.f[i].t_ns >= t_mid)
+            released = i;
+    assert_true(released > 0);
+    assert_true(x->out.f[released].t_ns <= t_mid + 40 * MS);
+    for (int i = released; i < x->out.n; i++) {
+        if (x->out.f[i].id == ID_BRAKE && brake_of(&x->out.f[i]).active)
+            assert_true(x->out.f[i].t_ns >= t_mid + 100 * MS);
+    }
+}
+
 #define T(f) cmocka_unit_test_setup_teardown(f, setup, teardown)
 
 int main(void)
@@ -765,6 +910,9 @@ int main(void)
         T(test_mpc_authority_limits),
         T(test_authority_limits),
         T(test_lost_frame_keeps_the_trigger),
+        T(test_strategy_brake),
+        T(test_brake_authority_limits),
+        T(test_brake_released_on_lost_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

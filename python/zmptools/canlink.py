@@ -15,7 +15,7 @@ from . import rawcan
 from .dbc import Codec, counter_of, crc_ok
 from .layout import ZmpLayout
 
-OUTPUTS = ("ZMP_STATUS", "ZMP_CORRECTION", "ZMP_DIAG")
+OUTPUTS = ("ZMP_STATUS", "ZMP_CORRECTION", "ZMP_DIAG", "ZMP_BRAKE_REQUEST")
 
 
 class Received:

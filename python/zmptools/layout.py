@@ -14,7 +14,9 @@ from pathlib import Path
 from .dbc import Codec, counter_of, crc8_bytes
 
 EFF = 0x80000000
-OUTPUTS = {"status": "ZMP_STATUS", "correction": "ZMP_CORRECTION", "diag": "ZMP_DIAG"}
+OUTPUTS = {"status": "ZMP_STATUS", "correction": "ZMP_CORRECTION", "diag": "ZMP_DIAG",
+           "brake": "ZMP_BRAKE_REQUEST"}
+OPTIONAL_OUTPUTS = ("brake",)   # a binding without one cannot brake
 # binding input names (and VSS aliases) -> the quantity names of a tick
 QUANTITY = {"road_wheel_angle": "steer", "steering_wheel_angle": "steer", "speed": "speed",
             "yaw_rate": "yaw_rate", "lat_accel": "lat_accel", "roll_rate": "roll_rate",
@@ -119,6 +121,8 @@ class BoundLayout:
         self.outputs = {}
         o = cp["output"]
         for key, name in OUTPUTS.items():
+            if key in OPTIONAL_OUTPUTS and key not in o:
+                continue
             text = o[key]
             v = int(text, 0)
             ext = v > 0x7FF or (text.lower().startswith("0x") and len(text) == 10)

@@ -225,6 +225,7 @@ def lib() -> ctypes.CDLL:
         "zmp_vehicle_ssf": (_D, [P(Vehicle)]),
         "zmp_model_build": (_I, [P(Vehicle), _I, _D, P(Model)]),
         "zmp_model_trim": (_I, [P(Model), _D, _D * NX_MAX, P(_D)]),
+        "zmp_model_yaw_moment": (_I, [P(Vehicle), P(Model), P(Model)]),
         "zmp_discretize": (_I, [P(Model), _D, _MAT, _BMAT]),
         "zmp_preview_rows": (_I, [P(Model), _D, _I, P(Rows)]),
         "zmp_rows_eval": (_D, [P(Rows), P(_D), _D * NU]),
@@ -304,6 +305,15 @@ def build_model(v: Vehicle, speed: float, kind: int = MODEL_ROLL) -> Model:
     _check(lib().zmp_model_build(ctypes.byref(v), kind, speed, ctypes.byref(m)),
            "zmp_model_build")
     return m
+
+
+def yaw_moment_model(v: Vehicle, m: Model) -> Model:
+    """m with its second input the yaw moment of differential braking, N m
+    (docs/braking.md), in place of the bank: superposed on m's part."""
+    out = Model()
+    _check(lib().zmp_model_yaw_moment(ctypes.byref(v), ctypes.byref(m), ctypes.byref(out)),
+           "zmp_model_yaw_moment")
+    return out
 
 
 def discretize(m: Model, dt: float) -> tuple[list[list[float]], list[list[float]]]:
@@ -672,22 +682,50 @@ class Plant:
         self.vehicle, self.kind = v, kind
         self.sensors = Sensors(self.model)
 
-    def set_inputs(self, speed: float, bank: float) -> None:
-        """The speed and bank of the coming sample (zmp_simulate_series'
-        order: set, read yZMP and IMU, then step)."""
+    def set_inputs(self, speed: float, bank: float, mz: float = 0.0) -> None:
+        """The speed, bank and braking yaw moment (N m) of the coming sample
+        (zmp_simulate_series' order: set, read yZMP and IMU, then step)."""
         if speed != self.speed:
             self.stepper.set_speed(speed)
             # the IMU's rows at the new speed (Vdot, U r): exact, one model
             self.sensors = Sensors(build_model(self.vehicle, speed, self.kind))
-        self.speed, self.bank = speed, bank
+        self.speed, self.bank, self.mz = speed, bank, mz
+
+    mz = 0.0
+    _moment = None
+
+    def _moment_part(self):
+        """The yaw moment's model at this speed (zmp_model_yaw_moment,
+        superposed on the bank model's by linearity): its ZOH column, and
+        what it adds at once to yZMP and the IMU (through xdot)."""
+        if self._moment is None or self._moment[0] != self.speed:
+            ym = yaw_moment_model(self.vehicle, build_model(self.vehicle, self.speed, self.kind))
+            _, bd = discretize(ym, self.dt)
+            y = _D()
+            _check(lib().zmp_yzmp_now(ctypes.byref(ym), (_D * NX_MAX)(), (_D * NU)(0.0, 1.0),
+                                      ctypes.byref(y)), "zmp_yzmp_now")
+            # the accelerometer feels the moment at once through Vdot (a_Gy
+            # = Vdot + U r, the plant's sensor on the roll axis under the
+            # CG); Sensors(ym) would read its second input as a bank
+            imu = (0.0, 0.0, ym.B[X_V][1])
+            self._moment = (self.speed, [r[1] for r in bd], y.value / (0.5 * self.vehicle.t_r),
+                            imu)
+        return self._moment
 
     def yzmp_now(self, steer: float) -> float:
         """Normalised current yZMP with this steering applied."""
-        return self.stepper.yzmp(self.x, (steer, self.bank))[0]
+        y = self.stepper.yzmp(self.x, (steer, self.bank))[0]
+        return y + self._moment_part()[2] * self.mz if self.mz else y
 
     def imu(self, steer: float) -> tuple[float, float, float]:
         """(YawRate, RollRate, LatAccel) the IMU reads now."""
-        return self.sensors.imu(self.x, (steer, self.bank))
+        z = self.sensors.imu(self.x, (steer, self.bank))
+        if not self.mz:
+            return z
+        return tuple(a + b * self.mz for a, b in zip(z, self._moment_part()[3]))
 
     def step(self, steer: float) -> None:
-        self.x = self.stepper.step(self.x, (steer, self.bank))
+        x = self.stepper.step(self.x, (steer, self.bank))
+        if self.mz:
+            x = [a + b * self.mz for a, b in zip(x, self._moment_part()[1])]
+        self.x = x

@@ -17,7 +17,11 @@ The plant is the steering ECU too: it applies a ZMP_CORRECTION only within
 its limits (road-wheel angle, rate against the steering it applied last,
 continuous duration), and with --secoc-key only when the frame is
 authenticated and fresh (secoc.py); every refused frame is counted by
-reason and reported.
+reason and reported.  It is the brake ECU the same way: a
+ZMP_BRAKE_REQUEST's force on the named wheel within its limits (force, rate,
+duration), and the vehicle then brakes: the wheel's force gives the model a
+yaw moment (libzmp's yaw-moment model, docs/braking.md) and the speed falls
+by force / mass.
 """
 from __future__ import annotations
 
@@ -39,6 +43,7 @@ from .scenario import Scenario, add_scenario_args
 
 STATES = ("OK", "WARNING", "INTERVENING", "DEGRADED")
 INTERVENING = 2
+MIN_SPEED = 1.0     # m/s: braking stops here (the plant's model needs U > 0)
 
 EPILOG = """\
 examples:
@@ -54,7 +59,8 @@ examples:
 COLUMNS = ("t_s", "driver_rad", "steer_rad", "yzmp_plant", "yzmp_now", "yzmp_preview",
            "state", "time_to_lift_s", "horizon_s", "corr_active", "corr_request_rad", "corr_applied",
            "rtt_us", "late_us", "V", "r", "phidot", "phi", "speed_mps", "bank_rad",
-           "path_error_m")
+           "path_error_m", "brake_active", "brake_request_n", "brake_wheel", "brake_applied_n",
+           "yaw_moment_nm", "decel_mps2")
 
 
 @dataclass
@@ -69,6 +75,12 @@ class Run:
     corrections_applied: int = 0    # ZMP_CORRECTION frames the ECU accepted
     rejected: dict = field(default_factory=dict)        # limit -> frames refused
     auth_rejected: dict = field(default_factory=dict)   # message -> {reason: frames}
+    brake_requests: int = 0         # ZMP_BRAKE_REQUEST frames received
+    brakes_applied: int = 0         # ticks the brake ECU applied a request
+    brake_rejected: dict = field(default_factory=dict)  # limit -> frames refused
+    brake_peak_request: float = 0.0  # largest BrakeForce zmpd asked for, N
+    brake_max_step: float = 0.0      # largest change between its requests (from 0), N
+    _brake_last: float = 0.0
 
     def col(self, name):
         return [r[name] for r in self.rows]
@@ -104,6 +116,13 @@ class Run:
             write_series([(r["t_s"], r["steer_rad"], r["speed_mps"], r["bank_rad"])
                           for r in self.rows], f)
 
+    def braking_span(self) -> tuple[float, float]:
+        ts = [r["t_s"] for r in self.rows if r["brake_applied_n"] > 0.0]
+        return (ts[0], ts[-1]) if ts else (-1.0, -1.0)
+
+    def speed_lost(self) -> float:
+        return self.rows[0]["speed_mps"] - self.rows[-1]["speed_mps"] if self.rows else 0.0
+
     def peak_path_error(self) -> float:
         e = [abs(r["path_error_m"]) for r in self.rows if r["path_error_m"] == r["path_error_m"]]
         return max(e) if e else float("nan")
@@ -119,9 +138,16 @@ class Run:
             s.append(f"peak path error {self.peak_path_error():.2f} m")
         if self.missing:
             s.append(f"{self.missing} IMU frames unanswered")
+        b0, b1 = self.braking_span()
+        if b0 >= 0:
+            s.append(f"braking {b0:.2f}-{b1:.2f} s, peak {max(self.col('brake_applied_n')):.0f} N, "
+                     f"speed lost {self.speed_lost():.2f} m/s")
         if self.rejected:
             s.append("corrections refused by the steering ECU: " +
                      ", ".join(f"{n} {k}" for k, n in sorted(self.rejected.items())))
+        if self.brake_rejected:
+            s.append("brake requests refused by the brake ECU: " +
+                     ", ".join(f"{n} {k}" for k, n in sorted(self.brake_rejected.items())))
         for name, per in sorted(self.auth_rejected.items()):
             s.append(f"{name} frames failing authentication: " +
                      ", ".join(f"{n} {k}" for k, n in sorted(per.items())))
@@ -158,6 +184,7 @@ class SteeringEcu:
         self.since = None           # plant time the running correction began
         self.rejected: dict[str, int] = {}
         self.accepted = 0
+        self.brake: BrakeEcu | None = None     # the brake ECU beside it (run)
 
     def _refuse(self, why: str) -> None:
         self.rejected[why] = self.rejected.get(why, 0) + 1
@@ -180,6 +207,70 @@ class SteeringEcu:
             self.since = t
         self.active, self.request = True, req
         self.accepted += 1
+
+
+@dataclass
+class BrakeLimits:
+    """What the brake ECU accepts from zmpd.  Defaults: 20 kN on one wheel
+    (above the truck's mu F_z of about 8 kN), 150 kN/s against the force it
+    applied the tick before (the guard's build-up at tau = 0.12 s asks under
+    70 kN/s), 8 s of continuous braking (the guard's own cap is 3 s)."""
+    force: float = 20000.0
+    rate: float = 150000.0
+    duration: float = 8.0
+
+
+class BrakeEcu:
+    """The ESC's gate on ZMP_BRAKE_REQUEST frames that passed the link (Crc
+    and, with a key, authentication), as SteeringEcu's on corrections: a
+    request beyond a limit, or naming no wheel, is refused and counted, and
+    the brakes are released; after the duration limit it refuses until zmpd
+    releases (Active=0)."""
+
+    # a quantum of BrakeForce (2 N) each side, and float noise
+    RATE_SLACK = 4.0
+
+    def __init__(self, limits: BrakeLimits, dt: float, brakes: bool = True):
+        self.limits, self.dt, self.brakes = limits, dt, brakes
+        self.active, self.force, self.side = False, 0.0, 0
+        self.applied = 0.0          # force applied on the last tick
+        self.since = None
+        self.rejected: dict[str, int] = {}
+        self.accepted = 0
+
+    def _refuse(self, why: str) -> None:
+        self.rejected[why] = self.rejected.get(why, 0) + 1
+        self.active, self.force, self.side = False, 0.0, 0
+
+    def request(self, sig: dict, t: float) -> None:
+        if not sig["Active"]:
+            self.active, self.force, self.side, self.since = False, 0.0, 0, None
+            self.accepted += 1
+            return
+        f, lim = sig["BrakeForce"], self.limits
+        if not self.brakes:
+            return self._refuse("no brake model")
+        if sig["Wheel"] not in (1, 2) and f > 0.0:
+            return self._refuse("wheel")
+        if f > lim.force:
+            return self._refuse("force")
+        if abs(f - self.applied) > lim.rate * self.dt + self.RATE_SLACK:
+            return self._refuse("rate")
+        if self.since is not None and t - self.since > lim.duration:
+            return self._refuse("duration")
+        if self.since is None:
+            self.since = t
+        self.active, self.force = True, f
+        self.side = 1 if sig["Wheel"] == 1 else -1
+        self.accepted += 1
+
+    def moment(self, v) -> tuple[float, float]:
+        """(yaw moment N m, deceleration m/s^2) of the force on its wheel:
+        a front wheel at +-T_r/2 pulled back turns the vehicle towards its
+        side (counter-clockwise from above for the left), and slows it."""
+        if not self.active:
+            return 0.0, 0.0
+        return self.side * self.force * 0.5 * v.t_r, self.force / v.m
 
 
 def baseline(scn: Scenario) -> tuple[float, float]:
@@ -250,7 +341,8 @@ class _Inputs:
 def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = True,
         pace: float = 1.0, timeout: float = 1.0, link: Link | None = None,
         between_ticks=None, on_tick=None, plant_kind: str = "linear",
-        limits: Limits | None = None, signer=None, verifier=None) -> Run:
+        limits: Limits | None = None, signer=None, verifier=None,
+        brake_limits: BrakeLimits | None = None) -> Run:
     """Drive the plant through a scenario against zmpd on iface.
 
     between_ticks(k, link) runs after tick k's status (fault injection);
@@ -260,6 +352,9 @@ def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = Tr
     pacer = None
     link = link or Link(iface, layout=scn.layout, signer=signer, verifier=verifier)
     ecu = SteeringEcu(limits or Limits(), scn.dt)
+    # only the library's model carries a braking yaw moment and speed
+    ecu.brake = BrakeEcu(brake_limits or BrakeLimits(), scn.dt, plant_kind == "linear")
+    lost = 0.0                  # speed the brakes took, m/s
     plant = make_plant(scn, plant_kind)
     noise = scn.noise()
     first_noise = next(noise)   # any import it needs happens before the clock starts
@@ -282,8 +377,14 @@ def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = Tr
                 for r in link.drain():
                     last_status = _take(out, r, ecu, t, last_status)
             driver, speed, bank = inputs.at(k)
-            if scripted:
-                plant.set_inputs(speed, bank)
+            brk = ecu.brake
+            braking = correction and brk.active
+            mz, ax = brk.moment(scn.vehicle) if braking else (0.0, 0.0)
+            brk.applied = brk.force if braking else 0.0
+            out.brakes_applied += braking
+            speed = max(speed - lost, MIN_SPEED)
+            if scripted or lost or mz or brk.applied:
+                plant.set_inputs(speed, bank, mz)
             applied = correction and ecu.active
             steer = ecu.request if applied else driver
             inputs.applied(driver, steer)
@@ -333,7 +434,10 @@ def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = Tr
                    "late_us": pacer.errors_us[-1] if pacer else 0.0,
                    "V": plant.x[z.X_V], "r": plant.x[z.X_R],
                    "phidot": plant.x[z.X_PHIDOT], "phi": plant.x[z.X_PHI],
-                   "speed_mps": speed, "bank_rad": bank, "path_error_m": inputs.path_error()}
+                   "speed_mps": speed, "bank_rad": bank, "path_error_m": inputs.path_error(),
+                   "brake_active": int(brk.active), "brake_request_n": brk.force,
+                   "brake_wheel": brk.side, "brake_applied_n": brk.applied,
+                   "yaw_moment_nm": mz, "decel_mps2": ax}
             out.rows.append(row)
             if on_tick:
                 on_tick(k, row)
@@ -342,10 +446,12 @@ def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = Tr
             x_before = list(plant.x)
             plant.step(steer)
             inputs.stepped(x_before, speed)
+            lost += ax * scn.dt
     finally:
         if own:
             link.close()
     out.rejected = dict(ecu.rejected)
+    out.brake_rejected = dict(ecu.brake.rejected)
     out.auth_rejected = {n: dict(per) for n, per in link.auth_rejected.items()}
     if pacer and pacer.errors_us:
         out.timing = pacer.report()
@@ -356,6 +462,14 @@ def _take(out: Run, r, ecu: SteeringEcu, t: float, last_status):
     if r.name == "ZMP_CORRECTION":
         out.corrections += 1
         ecu.correction(r.sig, t)
+    elif r.name == "ZMP_BRAKE_REQUEST":
+        out.brake_requests += 1
+        f = r.sig["BrakeForce"] if r.sig["Active"] else 0.0
+        if r.sig["Active"]:
+            out.brake_peak_request = max(out.brake_peak_request, f)
+            out.brake_max_step = max(out.brake_max_step, abs(f - out._brake_last))
+        out._brake_last = f
+        ecu.brake.request(r.sig, t)
     elif r.name == "ZMP_DIAG":
         out.diag.append(r.sig)
     elif r.name == "ZMP_STATUS":
@@ -398,10 +512,20 @@ def _main(argv: Sequence[str] | None) -> int:
                         f"(default {d.rate})")
     g.add_argument("--max-duration", type=float, default=d.duration, metavar="S",
                    help=f"longest continuous correction (default {d.duration})")
+    g = ap.add_argument_group("brake ECU limits on ZMP_BRAKE_REQUEST")
+    bd = BrakeLimits()
+    g.add_argument("--max-brake-force", type=float, default=bd.force, metavar="N",
+                   help=f"largest BrakeForce applied (default {bd.force:g})")
+    g.add_argument("--max-brake-rate", type=float, default=bd.rate, metavar="N/S",
+                   help=f"largest change per second against the applied force "
+                        f"(default {bd.rate:g})")
+    g.add_argument("--max-brake-duration", type=float, default=bd.duration, metavar="S",
+                   help=f"longest continuous braking (default {bd.duration:g})")
     secoc.add_args(ap)
     add_scenario_args(ap)
     a = ap.parse_args(argv)
-    for name in ("max_angle", "max_rate", "max_duration"):
+    for name in ("max_angle", "max_rate", "max_duration", "max_brake_force", "max_brake_rate",
+                 "max_brake_duration"):
         v = getattr(a, name)
         if not v > 0 or v == float("inf"):
             ap.error(f"--{name.replace('_', '-')} must be a positive number")
@@ -422,7 +546,9 @@ def _main(argv: Sequence[str] | None) -> int:
     try:
         res = run(scn, a.iface, a.mode, not a.no_correction, a.pace, a.timeout,
                   plant_kind=a.plant, limits=Limits(a.max_angle, a.max_rate, a.max_duration),
-                  signer=signer, verifier=verifier)
+                  signer=signer, verifier=verifier,
+                  brake_limits=BrakeLimits(a.max_brake_force, a.max_brake_rate,
+                                           a.max_brake_duration))
     except secoc.SecocError as e:
         print(f"zmp-plant: {e}", file=sys.stderr)
         return 2

@@ -318,7 +318,7 @@ class Verifier(_Party):
 
 # ---- the tools' options ----------------------------------------------------------
 INPUTS = ("STEERING", "VEHICLE_SPEED", "IMU", "IMU_ATTITUDE", "ROAD")
-OUTPUTS = ("ZMP_STATUS", "ZMP_CORRECTION", "ZMP_DIAG", "ZMP_DIAG2")
+OUTPUTS = ("ZMP_STATUS", "ZMP_CORRECTION", "ZMP_BRAKE_REQUEST", "ZMP_DIAG", "ZMP_DIAG2")
 
 
 def add_args(ap: argparse.ArgumentParser) -> None:

@@ -35,3 +35,79 @@ def test_angle_rate_and_duration_refused():
     e.applied = 0.0
     e.correction(corr(0.005), 0.71)           # a new correction starts afresh
     assert e.active
+
+
+# ---- the brake ECU and the braking vehicle ------------------------------------
+def brake(force, wheel=1, active=1):
+    return {"Active": active, "Strategy": 1, "BrakeForce": force, "Wheel": wheel,
+            "YawMomentRequest": 0.0, "DecelRequest": 0.0}
+
+
+def test_brake_within_limits_applied_and_released():
+    from zmptools.plant import BrakeEcu, BrakeLimits
+    e = BrakeEcu(BrakeLimits(force=9000.0, rate=1e5, duration=8.0), 0.01)
+    e.request(brake(650.0), 0.0)
+    assert e.active and (e.force, e.side) == (650.0, 1)
+    e.applied = 650.0
+    e.request(brake(1600.0, wheel=1), 0.01)
+    assert e.active and e.accepted == 2
+    e.request(brake(0.0, wheel=0, active=0), 0.02)
+    assert not e.active and e.force == 0.0 and not e.rejected
+
+
+def test_brake_force_rate_wheel_and_duration_refused():
+    from zmptools.plant import BrakeEcu, BrakeLimits
+    e = BrakeEcu(BrakeLimits(force=5000.0, rate=1e5, duration=0.5), 0.01)
+    e.request(brake(5100.0), 0.0)
+    assert not e.active and e.rejected == {"force": 1}
+    e.request(brake(1100.0), 0.0)             # 110 kN/s from the applied 0
+    assert not e.active and e.rejected["rate"] == 1
+    e.request(brake(500.0, wheel=0), 0.0)      # a force on no wheel
+    assert not e.active and e.rejected["wheel"] == 1
+    e.request(brake(0.0, wheel=0), 0.0)        # nothing held: fine
+    assert e.active and e.force == 0.0
+    for k in range(60):
+        e.applied = 10.0 * k if e.active else 0.0
+        e.request(brake(10.0 * (k + 1)), 0.01 * k)
+    assert not e.active and e.rejected["duration"] >= 1
+    e.request(brake(0.0, active=0), 0.7)
+    e.applied = 0.0
+    e.request(brake(500.0, wheel=2), 0.71)     # a new request starts afresh
+    assert e.active and e.side == -1
+    # the multibody plant has no brake model: refused, never pretended
+    m = BrakeEcu(BrakeLimits(), 0.01, brakes=False)
+    m.request(brake(100.0), 0.0)
+    assert not m.active and m.rejected == {"no brake model": 1}
+
+
+def test_braked_wheel_turns_the_vehicle_towards_it():
+    """A front wheel pulled back turns the vehicle towards its side: the left
+    one counter-clockwise (the yaw rate's positive sign), by F T_r / 2, and
+    slows it by F / m; the plant's step is the steering model's plus the
+    yaw-moment model's ZOH column (superposition)."""
+    from zmptools import lib as z
+    from zmptools.plant import BrakeEcu, BrakeLimits
+    v = z.load_vehicle()
+    e = BrakeEcu(BrakeLimits(rate=1e9), 0.01)
+    e.request(brake(4000.0, wheel=1), 0.0)
+    mz, ax = e.moment(v)
+    assert mz == 4000.0 * v.t_r / 2 and ax == 4000.0 / v.m
+    e.request(brake(4000.0, wheel=2), 0.0)
+    assert e.moment(v)[0] == -mz
+    p, q = z.Plant(v, 26.8, 0.01), z.Plant(v, 26.8, 0.01)
+    p.set_inputs(26.8, 0.0, mz)
+    for _ in range(30):
+        p.step(0.0)
+        q.step(0.0)
+    assert p.x[z.X_R] > 0.0 and q.x[z.X_R] == 0.0
+    ym = z.yaw_moment_model(v, z.build_model(v, 26.8))
+    ad, bd = z.discretize(ym, 0.01)
+    x = [0.0] * p.nx
+    for _ in range(30):
+        x = [sum(ad[i][j] * x[j] for j in range(p.nx)) + bd[i][1] * mz for i in range(p.nx)]
+    assert max(abs(a - b) for a, b in zip(p.x, x)) < 1e-9
+    # the accelerometer feels it at once (Vdot), yZMP only through the states
+    p0 = z.Plant(v, 26.8, 0.01)
+    p0.set_inputs(26.8, 0.0, mz)
+    assert p0.imu(0.0)[2] == ym.B[z.X_V][1] * mz
+    assert abs(p0.yzmp_now(0.0)) < 1e-3

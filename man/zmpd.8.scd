@@ -18,7 +18,8 @@ steady-state Kalman observer, previews the normalised lateral zero-moment
 point (yZMP) _T_ seconds ahead from per-speed tables, and answers every IMU
 frame with ZMP_STATUS. When the previewed |yZMP| reaches the threshold it
 starts a bounded steering correction, sent as ZMP_CORRECTION after each IMU
-frame until it ends. ZMP_DIAG carries supervision counters every second. The
+frame until it ends (with *--strategy brake*, a bounded brake request on the
+outer front wheel, ZMP_BRAKE_REQUEST, instead). ZMP_DIAG carries supervision counters every second. The
 bus contract is the DBC file _@ZMP_DATADIR@/zmp.dbc_.
 
 A frame with a wrong length, CRC, counter or an out-of-range signal is
@@ -54,7 +55,10 @@ so that a peer can tell a dead zmpd from a dead IMU.
 
 *-s*, *--strategy* _NAME_
 	*return* (correction #1: steer back to rest), *counter* (correction #2:
-	counter-steer) or *none* (warn only).
+	counter-steer), *mpc* (the least intrusive steering), *brake*
+	(differential braking of the outer front wheel, sent as
+	ZMP_BRAKE_REQUEST; no steering correction), *brake+steer* (both; refused
+	while the library's guard cannot run it) or *none* (warn only).
 
 *-l*, *--log-level* _LEVEL_
 	*err*, *warning*, *notice*, *info* (default) or *debug*. *-v* is

@@ -32,8 +32,10 @@ override every file. See *zmpd*(8).
 *horizon* = _S_
 	Preview horizon T in seconds, 0 to 2.55 (0.4).
 
-*strategy* = return|counter|none
-	Correction #1 (back to rest), #2 (counter-steer) or none (return).
+*strategy* = return|counter|mpc|brake|brake+steer|none
+	Correction #1 (back to rest), #2 (counter-steer), the least intrusive
+	steering (MPC), braking of the outer front wheel (ZMP_BRAKE_REQUEST),
+	both (when the library's guard has it) or none (return).
 
 *log_level* = err|warning|notice|info|debug
 	(info)
@@ -72,6 +74,32 @@ override every file. See *zmpd*(8).
 *clock* = frames|samples
 	Time corrections by receive timestamps (frames, a vehicle) or by IMU
 	samples x *imu_period* (samples, a lockstep test bench) (frames).
+
+*brake_force_max* = _N_
+	*strategy = brake*: the force on the braked wheel, 0 to 60000; 0 is the
+	vehicle's 0.9 x static front wheel load (0).
+
+*brake_tau* = _S_
+	The brake pressure's first-order build-up and release, 0.01 to 2 (0.12).
+
+*brake_duration* = _S_
+	The guard's longest continuous brake request, 0.01 to 60 (3).
+
+# [limits]
+
+The authority of every request, applied after the guard.
+
+*max_angle* = _RAD_, *max_rate* = _RAD/S_, *max_duration* = _S_
+	SteerRequest: its magnitude, its change per second, and how long a
+	correction may run before it is handed back (0.5, 2, 10).
+
+*max_brake_force* = _N_, *max_decel* = _M/S^2_
+	BrakeForce at most the smaller of *max_brake_force* and *max_decel* x
+	the vehicle's mass (20000, 10).
+
+*max_brake_rate* = _N/S_, *max_brake_duration* = _S_
+	BrakeForce's change per second (from 0 at the start), and how long
+	braking may run before the brakes are released (200000, 10).
 
 # [observer]
 

@@ -161,7 +161,7 @@ int zmp_guard_brake(const zmp_guard *g, const zmp_vehicle *v, double t, zmp_brak
                            : ZMP_BRAKE_MU * v->m * v->g * v->b / (2.0 * (v->a + v->b));
     out->force = level * cap;
     out->side = g->side;
-    out->mz = -(double)g->side * out->force * 0.5 * v->t_r;
+    out->mz = (double)g->side * out->force * 0.5 * v->t_r;
     out->ax = out->force / v->m;
     return ZMP_OK;
 }
@@ -172,7 +172,7 @@ int zmp_guard_brake(const zmp_guard *g, const zmp_vehicle *v, double t, zmp_brak
 static void step_brake(zmp_guard *g, double t, double yp, int *triggered)
 {
     const zmp_guard_config *c = &g->cfg;
-    const int over = fabs(yp) >= c->threshold, wheel = yp >= 0.0 ? -1 : 1;
+    const int over = fabs(yp) >= c->threshold, wheel = yp >= 0.0 ? 1 : -1;
     if (fabs(yp) < c->warn)
         g->brake_blocked = 0;
     switch (g->state) {

@@ -256,10 +256,14 @@ ZMP_API int zmp_guard_step(zmp_guard *g, double t, double yzmp_preview_norm, dou
  * brake). */
 typedef struct zmp_brake_request {
     double force; /* N, >= 0: longitudinal brake force on the braked wheel */
-    int side;     /* +1 the left front wheel is braked, -1 the right, 0 none */
-    double mz;    /* N m about the vertical axis, sign of a positive yaw rate r:
-                     -side * force * T_r / 2 (a wheel at y = -side T_r/2 pulled
-                     back by force, SAE axes: y right, z down) */
+    int side;     /* the braked front wheel's side of the model's lateral axis:
+                     +1 the wheel at y = +T_r/2, -1 at -T_r/2, 0 none.  On
+                     zmp's bus (dbc/zmp.dbc, ISO 8855: steering and yaw rate
+                     positive left) +1 is the LEFT front wheel; read in SAE
+                     J670 axes (y right) it is the right one */
+    double mz;    /* N m about the vertical axis, the sign of a positive yaw
+                     rate r: side * force * T_r / 2 (the wheel at y = side
+                     T_r/2 pulled back by force turns the vehicle towards it) */
     double ax;    /* m/s^2, >= 0: the deceleration this force gives the
                      vehicle, force / m */
 } zmp_brake_request;
@@ -268,9 +272,10 @@ typedef struct zmp_brake_request {
  * (after the actuator's first-order build-up), given the vehicle (track,
  * mass, and the force cap when cfg.brake_force_max is 0).  Pure.
  * The braked wheel is the outer front wheel of the turn that the previewed
- * yZMP announces: a positive previewed yZMP (the ZMP towards +y, the right:
- * a left turn, r < 0) brakes the right front wheel (side -1, mz > 0), a
- * negative one the left (side +1, mz < 0); mz then opposes the yaw rate.
+ * yZMP announces: a positive previewed yZMP (the ZMP towards +y, in a turn
+ * towards -y, r < 0) brakes the front wheel at +y (side +1, mz > 0), a
+ * negative one the wheel at -y (side -1, mz < 0); mz then opposes the yaw
+ * rate.  The signs of side and mz never disagree.
  * ZMP_E_INVAL for NULL arguments or a non-finite t. */
 ZMP_API int zmp_guard_brake(const zmp_guard *g, const zmp_vehicle *v, double t,
                             zmp_brake_request *out);

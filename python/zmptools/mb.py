@@ -134,13 +134,13 @@ class MultibodyVehicle:
 
     def set_brake(self, side: int, force: float) -> None:
         """Brake force (N, >= 0) on one front wheel, held until changed.
-        side as zmp_brake_request's: +1 the linear model's left front wheel,
-        -1 its right, which are the package's LF (x[23]) and RF (x[24]):
-        braking RF alone from straight running yaws the package's vehicle to
-        r > 0 and yZMP < 0, against the turn a positive yZMP (negative
-        steering, r < 0) announces, as the linear model's right front wheel
-        does (tests/python/test_mb_brake.py)."""
-        self.brake_wheel = 0 if side > 0 else 1
+        side as zmp_brake_request's: +1 the linear model's front wheel at
+        +y, -1 at -y, which are the package's RF (x[24]) and LF (x[23]) in
+        the mirror-image manoeuvre: braking RF alone from straight running
+        yaws the package's vehicle to r > 0 and yZMP < 0, as braking the
+        linear model's wheel at +y does, against the turn a positive yZMP
+        (negative steering, r < 0) announces (tests/python/test_mb_brake.py)."""
+        self.brake_wheel = 1 if side > 0 else 0
         self.brake_force = max(0.0, force)
         self.coasting = self.coasting or self.brake_force > 0.0
 

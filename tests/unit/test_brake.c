@@ -107,8 +107,8 @@ START_TEST(braked_run_matches_exact_rebuild)
     /* The reference: the speed integrated from the request, U_k+1 = U_k -
      * F_k / m dt, and at every sample the model, the moment model, their
      * ZOH and rows rebuilt exactly at U_k; the moment added by superposition.
-     * A negative steer (left turn) previews a positive yZMP: the right front
-     * wheel, mz = +F T_r / 2. */
+     * A negative steer (a turn towards -y) previews a positive yZMP: the
+     * front wheel at +y, mz = +F T_r / 2. */
     double x[ZMP_NX_MAX] = { 0 }, xn[ZMP_NX_MAX], U = c.scn.speed, worst = 0.0;
     for (int k = 0; k < tr.n; k++) {
         ck_assert_double_eq_tol(tr.speed[k], U, 1e-9);

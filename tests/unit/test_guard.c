@@ -236,8 +236,8 @@ START_TEST(brake_builds_up_holds_and_releases)
     }
     r = brake_at(&g, &v, 0.2 + tau);
     ck_assert_double_eq_tol(r.force, F * (1.0 - exp(-1.0)), 1e-9);
-    /* positive previewed yZMP: a left turn, the right front wheel */
-    ck_assert_int_eq(r.side, -1);
+    /* positive previewed yZMP: a turn towards -y, the front wheel at +y */
+    ck_assert_int_eq(r.side, 1);
     ck_assert_double_eq_tol(r.mz, r.force * v.t_r / 2.0, 1e-9);
     ck_assert_double_eq_tol(r.ax, r.force / v.m, 1e-12);
     ck_assert_double_eq_tol(brake_at(&g, &v, 2.0).force, F, 1e-6 * F);
@@ -253,7 +253,7 @@ START_TEST(brake_builds_up_holds_and_releases)
     ck_assert(o.active);
     ck_assert_double_eq_tol(brake_at(&g, &v, 1.5).force, f_rel, 1e-9);
     ck_assert_double_eq_tol(brake_at(&g, &v, 1.5 + tau).force, f_rel * exp(-1.0), 1e-9);
-    ck_assert_int_eq(brake_at(&g, &v, 1.5 + tau).side, -1);
+    ck_assert_int_eq(brake_at(&g, &v, 1.5 + tau).side, 1);
     /* ended, exactly zero, after ZMP_BRAKE_RELEASE_TAUS time constants */
     const double t_end = 1.5 + ZMP_BRAKE_RELEASE_TAUS * tau;
     zmp_guard_step(&g, t_end - 0.01, 0.5, -0.1, &o);
@@ -272,10 +272,10 @@ START_TEST(brake_side_from_the_previewed_sign)
     const zmp_vehicle v = gmc();
     zmp_guard g = make_brake(5000.0);
     zmp_guard_out o;
-    zmp_guard_step(&g, 0.0, -1.3, 0.1, &o); /* right turn (r > 0): left front */
+    zmp_guard_step(&g, 0.0, -1.3, 0.1, &o); /* a turn towards +y: the wheel at -y */
     ck_assert(o.triggered);
     const zmp_brake_request r = brake_at(&g, &v, 0.5);
-    ck_assert_int_eq(r.side, 1);
+    ck_assert_int_eq(r.side, -1);
     ck_assert(r.mz < 0.0);
     ck_assert_double_eq_tol(r.mz, -r.force * v.t_r / 2.0, 1e-9);
 
@@ -342,7 +342,7 @@ START_TEST(brake_reapplied_continuously_and_default_cap)
     zmp_guard_step(&g, 0.55, -1.2, 0.0, &o);
     ck_assert(o.triggered);
     ck_assert_double_eq(brake_at(&g, &v, 0.55).force, 0.0);
-    ck_assert_int_eq(brake_at(&g, &v, 0.6).side, 1);
+    ck_assert_int_eq(brake_at(&g, &v, 0.6).side, -1);
     /* a reset drops the request */
     zmp_guard_reset(&g);
     ck_assert_double_eq(brake_at(&g, &v, 0.6).force, 0.0);

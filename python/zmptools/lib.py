@@ -692,9 +692,10 @@ class Plant:
         self.speed, self.bank, self.mz = speed, bank, mz
 
     mz = 0.0
-    _moment = None
+    # (speed, ZOH column, yZMP per N m, IMU per N m) of the yaw moment
+    _moment: tuple[float, list[float], float, tuple[float, float, float]] | None = None
 
-    def _moment_part(self):
+    def _moment_part(self) -> tuple[float, list[float], float, tuple[float, float, float]]:
         """The yaw moment's model at this speed (zmp_model_yaw_moment,
         superposed on the bank model's by linearity): its ZOH column, and
         what it adds at once to yZMP and the IMU (through xdot)."""
@@ -722,7 +723,8 @@ class Plant:
         z = self.sensors.imu(self.x, (steer, self.bank))
         if not self.mz:
             return z
-        return tuple(a + b * self.mz for a, b in zip(z, self._moment_part()[3]))
+        m = self._moment_part()[3]
+        return z[0] + m[0] * self.mz, z[1] + m[1] * self.mz, z[2] + m[2] * self.mz
 
     def step(self, steer: float) -> None:
         x = self.stepper.step(self.x, (steer, self.bank))

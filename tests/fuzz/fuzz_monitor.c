@@ -1,9 +1,10 @@
 /*
  * fuzz_monitor.c - libFuzzer target: arbitrary frames with arbitrary
  * timestamps through zmpd's whole pipeline (supervision, observer, tables,
- * guard, encoders).  Whatever arrives, every output frame is a well-formed
- * zmpd frame with a good CRC, and no correction is ever sent while the
- * state is DEGRADED.
+ * guard, encoders), with the steering strategy return or, for every other
+ * input, brake.  Whatever arrives, every output frame is a well-formed zmpd
+ * frame with a good CRC, and no correction or brake request is ever held
+ * while the state is DEGRADED.
  */
 #include <stdint.h>
 #include <stdio.h>
@@ -18,22 +19,29 @@ static zmpd_config cfg;
 static zmpd_tables tables;
 static zmpd_monitor mon;
 static int ready;
-static int last_corr_active;
+static int last_corr_active, last_brake_active;
 
 static int check_out(void *ctx, const zmpd_frame *f)
 {
     (void)ctx;
     if (f->len != 8 || f->flags || !zmpd_e2e_crc_ok(f->id, f->data))
         abort();
-    if (f->id != 0x180 && f->id != 0x0c0 && f->id != 0x6f0 && f->id != 0x6f1)
+    if (f->id != 0x180 && f->id != 0x0c0 && f->id != 0x0c1 && f->id != 0x6f0 && f->id != 0x6f1)
+        abort();
+    /* each actuator's request only from the strategy that drives it */
+    if ((f->id == 0x0c0) != (cfg.guard.strategy != ZMP_STRATEGY_BRAKE) &&
+        (f->id == 0x0c0 || f->id == 0x0c1))
         abort();
     /* Output times are pipeline times: in range whatever came in. */
     if (f->t_ns < 0 || f->t_ns > ZMPD_T_MAX_NS)
         abort();
     if (f->id == 0x0c0)
         last_corr_active = f->data[4] & 1;
-    /* A DEGRADED status never follows an active correction unreleased. */
-    if (f->id == 0x180 && ((f->data[6] >> 4) & 3) == ZMPD_STATE_DEGRADED && last_corr_active)
+    if (f->id == 0x0c1)
+        last_brake_active = (f->data[1] >> 4) & 1;
+    /* A DEGRADED status never follows an active request unreleased. */
+    if (f->id == 0x180 && ((f->data[6] >> 4) & 3) == ZMPD_STATE_DEGRADED &&
+        (last_corr_active || last_brake_active))
         abort();
     return 0;
 }
@@ -48,7 +56,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         ready = 1;
     }
     zmpd_sink sink = { check_out, NULL };
-    last_corr_active = 0;
+    last_corr_active = last_brake_active = 0;
+    cfg.guard.strategy = (size / 16) % 2 ? ZMP_STRATEGY_BRAKE : ZMP_STRATEGY_RETURN;
     if (zmpd_monitor_init(&mon, &cfg, &tables, sink) != 0)
         abort();
     /* 16-byte records: time step in us (3, signed), id selector, len,
@@ -86,8 +95,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             zmpd_e2e_protect(f.id, f.data, ctr[k]++);
         }
         zmpd_monitor_frame(&mon, &f);
-        /* A fault always hands steering back, at once. */
-        if (zmpd_monitor_faults(&mon) && last_corr_active)
+        /* A fault always hands steering and the brakes back, at once. */
+        if (zmpd_monitor_faults(&mon) && (last_corr_active || last_brake_active))
             abort();
     }
     return 0;

@@ -49,10 +49,11 @@ positive); an input with the opposite sign gets *invert = 1*.
 
 # [output]
 
-*status*, *correction*, *diag*
-	The ids of ZMP_STATUS, ZMP_CORRECTION and ZMP_DIAG. All required,
-	distinct, and not an input's id. An id above 0x7FF, or written with
-	eight hex digits, is 29-bit.
+*status*, *correction*, *diag*, *brake*
+	The ids of ZMP_STATUS, ZMP_CORRECTION, ZMP_DIAG and ZMP_BRAKE_REQUEST.
+	All but *brake* required (without it zmpd refuses the brake strategies);
+	all distinct, none ZMP_DIAG2's (*diag* + 1), and not an input's id. An
+	id above 0x7FF, or written with eight hex digits, is 29-bit.
 
 # [message NAME]
 

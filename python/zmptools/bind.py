@@ -13,7 +13,7 @@ import math
 import re
 import sys
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Any, Iterable, NoReturn, Sequence
 
 EPILOG = """\
 Arguments can come from a file: zmp-bind @vehicle.args -o vehicle.bind.ini
@@ -90,7 +90,7 @@ def canonical_input(name: str) -> str:
     return n
 
 
-def si_scale(signal, kind: str, what: str) -> float:
+def si_scale(signal: Any, kind: str, what: str) -> float:
     unit = (signal.unit or "").strip()
     table = UNITS[kind]
     for key in (unit, unit.lower()):
@@ -105,7 +105,7 @@ def si_scale(signal, kind: str, what: str) -> float:
                     f"NAME=K (SI = DBC value x K)")
 
 
-def parse_kv(items, what: str) -> dict:
+def parse_kv(items: Iterable[str] | None, what: str) -> dict[str, str]:
     out = {}
     for it in items or ():
         if "=" not in it:
@@ -133,8 +133,8 @@ def fmt_id(v: int, ext: bool) -> str:
 @dataclass
 class Bound:
     name: str
-    message: object
-    signal: object
+    message: Any       # cantools' Message
+    signal: Any        # cantools' Signal
     mux_value: int | None
     scale: float
     invert: bool
@@ -143,12 +143,12 @@ class Bound:
 @dataclass
 class Binding:
     dbc_path: str
-    db: object
-    inputs: list = field(default_factory=list)
-    messages: list = field(default_factory=list)   # in first-use order
+    db: Any            # cantools' Database
+    inputs: list[Bound] = field(default_factory=list)
+    messages: list[Any] = field(default_factory=list)   # in first-use order
 
 
-def load_dbc(path: str):
+def load_dbc(path: str) -> Any:
     import cantools
     try:
         return cantools.database.load_file(path, strict=True)
@@ -163,7 +163,7 @@ def load_dbc(path: str):
         raise BindError(f"{path}: not a DBC cantools can read: {msg}")
 
 
-def find_signal(db, ref: str, what: str):
+def find_signal(db: Any, ref: str, what: str) -> tuple[Any, Any, int | None]:
     spec, mux = ref, None
     if "@" in ref:
         spec, mv = ref.rsplit("@", 1)
@@ -208,10 +208,10 @@ def find_signal(db, ref: str, what: str):
     return msg, sig, mux
 
 
-def overlap_check(msg, path: str) -> None:
+def overlap_check(msg: Any, path: str) -> None:
     """cantools' strict load refuses most overlaps; this also covers signals
     that share bits only under the same multiplexer value."""
-    def bits(s):
+    def bits(s: Any) -> int:
         one = {s.name: (-1 if s.is_signed else (1 << s.length) - 1)}
         rest = {o.name: 0 for o in msg.signals if o.name != s.name}
         try:
@@ -229,7 +229,7 @@ def overlap_check(msg, path: str) -> None:
                                 "overlap")
 
 
-def used_bits(msg) -> str:
+def used_bits(msg: Any) -> str:
     """Bits some signal of the message uses (all multiplexed layouts)."""
     mask = bytearray(msg.length)
     for s in msg.signals:
@@ -247,7 +247,7 @@ def used_bits(msg) -> str:
     return bytes(mask).ljust(8, b"\0").hex().upper()
 
 
-def field_lines(prefix: str, sig) -> list[str]:
+def field_lines(prefix: str, sig: Any) -> list[str]:
     order = "intel" if sig.byte_order == "little_endian" else "motorola"
     return [f"{prefix}start_bit = {sig.start}", f"{prefix}length = {sig.length}",
             f"{prefix}byte_order = {order}", f"{prefix}signed = {int(sig.is_signed)}"]
@@ -257,7 +257,7 @@ def num(x: float) -> str:
     return repr(float(x)) if not float(x).is_integer() else str(int(x)) if abs(x) < 1e15 else repr(float(x))
 
 
-def build(a) -> str:
+def build(a: argparse.Namespace) -> str:
     db = load_dbc(a.dbc)
     scales = parse_kv(a.scale, "--scale")
     cycles = parse_kv(a.cycle_time, "--cycle-time")
@@ -267,7 +267,8 @@ def build(a) -> str:
     scales = {canonical_input(k): v for k, v in scales.items()}
     if not a.input:
         raise BindError("no --input given")
-    bound, seen = [], {}
+    bound: list[Bound] = []
+    seen: dict[str, str] = {}
     for item in a.input:
         if "=" not in item:
             raise BindError(f"--input '{item}': expected NAME=MESSAGE.SIGNAL")
@@ -314,9 +315,9 @@ def build(a) -> str:
             messages.append(b.message)
     for m in messages:
         overlap_check(m, a.dbc)
-    for k in list(cycles) + list(sas):
-        if k not in {m.name for m in messages}:
-            raise BindError(f"--cycle-time/--source-address {k}: not a bound message")
+    for given in list(cycles) + list(sas):
+        if given not in {m.name for m in messages}:
+            raise BindError(f"--cycle-time/--source-address {given}: not a bound message")
     sample = a.sample_on or next(b.message.name for b in bound if b.name == "yaw_rate")
     if sample not in {m.name for m in messages}:
         raise BindError(f"--sample-on {sample}: not a message of a bound input "
@@ -345,19 +346,21 @@ def build(a) -> str:
     return render(a, db, bound, messages, sample, cycles, sas, out_ids)
 
 
-def counter_signal(msg, a):
+def counter_signal(msg: Any, a: argparse.Namespace) -> Any:
     if a.no_counter:
         return None
     c = [s for s in msg.signals if COUNTER_NAMES.match(s.name) and not s.multiplexer_ids]
     return c[0] if len(c) == 1 else None
 
 
-def checksum_signal(msg):
+def checksum_signal(msg: Any) -> Any:
     c = [s for s in msg.signals if CHECKSUM_NAMES.match(s.name) and not s.multiplexer_ids]
     return c[0] if len(c) == 1 else None
 
 
-def render(a, db, bound, messages, sample, cycles, sas, out_ids) -> str:
+def render(a: argparse.Namespace, db: Any, bound: list[Bound], messages: list[Any], sample: str,
+           cycles: dict[str, str], sas: dict[str, str],
+           out_ids: dict[str, tuple[int, bool]]) -> str:
     from cantools import j1939
     L = [f"; zmpd binding, written by zmp-bind from {a.dbc}: which frames carry zmpd's",
          "; inputs.  Every key: docs/binding.md.  zmpd's signs are dbc/zmp.dbc's: positive",
@@ -448,11 +451,11 @@ def render(a, db, bound, messages, sample, cycles, sas, out_ids) -> str:
 class _Parser(argparse.ArgumentParser):
     """@FILE reads arguments from a file: one option a line, # comments."""
 
-    def convert_arg_line_to_args(self, line):
+    def convert_arg_line_to_args(self, line: str) -> list[str]:
         line = line.strip()
         return [] if not line or line.startswith("#") else line.split(None, 1)
 
-    def error(self, message):
+    def error(self, message: str) -> NoReturn:
         self.print_usage(sys.stderr)
         print(f"zmp-bind: {message}", file=sys.stderr)
         sys.exit(2)

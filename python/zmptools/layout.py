@@ -10,6 +10,9 @@ from __future__ import annotations
 
 import configparser
 from pathlib import Path
+from typing import Any, Sequence, cast
+
+from cantools.database.can import Database
 
 from .dbc import Codec, counter_of, crc8_bytes
 
@@ -45,7 +48,7 @@ class ZmpLayout:
     def sample_period(self) -> float:
         return self.codec.cycle_s("IMU")
 
-    def frames(self, k: int, dt: float, q: dict) -> list:
+    def frames(self, k: int, dt: float, q: dict[str, float]) -> list[tuple[int, bytes]]:
         vals = {"ROAD": {"BankAngle": q["bank"]}, "VEHICLE_SPEED": {"Speed": q["speed"]},
                 "STEERING": {"RoadWheelAngle": q["steer"]},
                 "IMU": {"YawRate": q["yaw_rate"], "RollRate": q["roll_rate"],
@@ -56,13 +59,13 @@ class ZmpLayout:
                 out.append(self.codec.encode(name, vals[name]))
         return out
 
-    def sample_counter(self, data: bytes):
+    def sample_counter(self, data: bytes) -> int:
         return counter_of(data)
 
     def set_next_sample_counter(self, c: int) -> None:
         self.codec._next["IMU"] = c & 0x0F
 
-    def decode_output(self, fid: int, data: bytes):
+    def decode_output(self, fid: int, data: bytes) -> dict[str, Any]:
         return self.codec.decode(fid, data)[1]
 
     def warm_up(self) -> None:
@@ -76,7 +79,7 @@ class ZmpLayout:
 def _read_ini(path: str) -> configparser.ConfigParser:
     cp = configparser.ConfigParser(inline_comment_prefixes=(";", "#"), interpolation=None,
                                    strict=True)
-    cp.optionxform = str
+    cp.optionxform = str  # type: ignore[assignment,method-assign]  # keys keep their case
     try:
         with open(path) as f:
             cp.read_file(f)
@@ -99,12 +102,14 @@ class BoundLayout:
             raise LayoutError(f"{path}: no dbc = in [binding]; give the DBC")
         self.dbc = self._resolve(ref, Path(path).parent)
         try:
-            self.db = cantools.database.load_file(self.dbc, strict=False)
+            # a DBC gives the CAN Database (load_file may also give a diagnostics one)
+            self.db = cast(Database, cantools.database.load_file(self.dbc, strict=False))
         except Exception as e:
             raise LayoutError(f"{self.dbc}: {e}")
         self.ratio = float(b.get("steering_ratio", "1"))
         self.zmp = Codec()
-        self.msgs, self.sensors = {}, set()
+        self.msgs: dict[str, dict[str, Any]] = {}
+        self.sensors: set[str] = set()
         for sec in cp.sections():
             if sec.startswith("message "):
                 self._add_message(sec[8:].strip(), cp[sec])
@@ -137,7 +142,7 @@ class BoundLayout:
                 return str(p)
         raise LayoutError(f"the binding's DBC {ref} is not found (from {Path.cwd()}, {here})")
 
-    def _add_message(self, name: str, s) -> None:
+    def _add_message(self, name: str, s: configparser.SectionProxy) -> None:
         try:
             msg = self.db.get_message_by_name(name)
         except KeyError:
@@ -159,7 +164,7 @@ class BoundLayout:
         self.msgs[name] = {"msg": msg, "fid": fid, "cycle_s": int(s["cycle_ms"], 0) / 1000.0,
                            "counter": ctr, "checksum": chk, "mux": mux, "inputs": [], "next": 0}
 
-    def _add_input(self, name: str, s) -> None:
+    def _add_input(self, name: str, s: configparser.SectionProxy) -> None:
         q = QUANTITY.get(name)
         m = self.msgs.get(s["message"])
         if q is None or m is None:
@@ -175,10 +180,10 @@ class BoundLayout:
         self.sensors.add(q)
 
     def sample_period(self) -> float:
-        return self.msgs[self.sample]["cycle_s"]
+        return float(self.msgs[self.sample]["cycle_s"])
 
     @staticmethod
-    def _raw(sig, phys: float) -> int:
+    def _raw(sig: Any, phys: float) -> int:
         """Physical DBC value to the raw integer, saturated to the signal's
         range like a sensor saturates, and to its bits."""
         if sig.minimum is not None:
@@ -188,9 +193,9 @@ class BoundLayout:
         raw = int(round((phys - sig.offset) / sig.scale))
         lo, hi = ((-(1 << (sig.length - 1)), (1 << (sig.length - 1)) - 1) if sig.is_signed
                   else (0, (1 << sig.length) - 1))
-        return min(max(raw, lo), hi)
+        return int(min(max(raw, lo), hi))
 
-    def _encode(self, m: dict, q: dict, mux_value) -> tuple[int, bytes]:
+    def _encode(self, m: dict[str, Any], q: dict[str, float], mux_value: Any) -> tuple[int, bytes]:
         msg = m["msg"]
         raw = {}
         for g in msg.signals:
@@ -225,7 +230,7 @@ class BoundLayout:
                 raise LayoutError(f"checksum kind {kind} is not supported")
         return m["fid"], bytes(data)
 
-    def frames(self, k: int, dt: float, q: dict) -> list:
+    def frames(self, k: int, dt: float, q: dict[str, float]) -> list[tuple[int, bytes]]:
         out, last = [], None
         for name, m in self.msgs.items():
             if k % max(1, round(m["cycle_s"] / dt)) != 0:
@@ -239,23 +244,25 @@ class BoundLayout:
                 out += frames
         return out + (last or [])
 
-    def sample_counter(self, data: bytes):
+    def sample_counter(self, data: bytes) -> int:
         """What zmpd echoes for the sample frame just encoded: its counter,
         or without one its number modulo 16 (zmpd counts samples from 0)."""
         c = self.msgs[self.sample]["counter"]
         if c is None:
             return (self.samples_sent - 1) & 0x0F
         sig = c[0]
-        return self.msgs[self.sample]["msg"].decode(data, decode_choices=False,
-                                                    scaling=False, allow_truncated=True)[sig.name]
+        return int(self.msgs[self.sample]["msg"].decode(data, decode_choices=False, scaling=False,
+                                                        allow_truncated=True)[sig.name])
 
     def set_next_sample_counter(self, c: int) -> None:
         m = self.msgs[self.sample]
         if m["counter"] is not None:
             m["next"] = c % m["counter"][1]
 
-    def decode_output(self, fid: int, data: bytes):
-        return self.zmp.message(self.outputs[fid]).decode(bytes(data), decode_choices=False)
+    def decode_output(self, fid: int, data: bytes) -> dict[str, Any]:
+        # one frame decodes to a dict of signals
+        return cast("dict[str, Any]", self.zmp.message(self.outputs[fid]).decode(
+            bytes(data), decode_choices=False))
 
     def warm_up(self) -> None:
         q = dict.fromkeys(QUANTITY.values(), 0.0)
@@ -269,12 +276,13 @@ class BoundLayout:
             self.zmp.message(n).decode(bytes(8), decode_choices=False)
 
 
-def open_layout(binding: str | None):
+def open_layout(binding: str | None) -> ZmpLayout | BoundLayout:
     """The layout of a binding file, or zmp.dbc's without one."""
     return BoundLayout(binding) if binding else ZmpLayout()
 
 
-def quantities(steer: float, speed: float, bank: float, imu, phi: float = 0.0) -> dict:
+def quantities(steer: float, speed: float, bank: float, imu: Sequence[float],
+               phi: float = 0.0) -> dict[str, float]:
     """A tick's values by quantity name (imu: yaw rate, roll rate, a_y)."""
     return {"steer": steer, "speed": speed, "bank": bank, "yaw_rate": imu[0],
             "roll_rate": imu[1], "lat_accel": imu[2], "roll_angle": phi}

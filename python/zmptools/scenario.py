@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import argparse
 import math
+from types import SimpleNamespace
 from dataclasses import dataclass, field
+from typing import Any, Iterator, Sequence
 
 from . import lib as z
 from .cli import number
@@ -63,7 +65,7 @@ _SCRIPT_EXCLUDES = (("maneuver", "--maneuver"), ("amplitude", "--amplitude"),
                     ("frequency", "--frequency"), ("duration", "--duration"))
 
 
-def profile_from_args(a) -> z.Profile:
+def profile_from_args(a: argparse.Namespace | SimpleNamespace) -> z.Profile:
     kind = z.PROFILE_KINDS["1" if a.maneuver == MANEUVER_DEFAULT_UNSET else a.maneuver]
     amp = None if a.amplitude is None else math.radians(a.amplitude)
     return z.make_profile(kind, amp, a.frequency)
@@ -80,21 +82,22 @@ class Scenario:
     imu_noise: float = 0.0
     seed: int = 1
     codec: Codec = field(default_factory=Codec)
-    layout: object = None      # where the values go on the bus (layout.py)
+    layout: Any = None      # where the values go on the bus (layout.py: ZmpLayout, BoundLayout)
     # a script's parts (None for a -m manoeuvre): the script and its sampled
     # series (steer, speed, bank); a driver segment's player lives in the
     # closed loop (plant.py)
-    script: object = None
-    series: list | None = None
+    script: Any = None
+    series: list[tuple[float, float, float]] | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.layout is None:
             self.layout = ZmpLayout(self.codec)
 
     @classmethod
-    def from_args(cls, a, codec: Codec | None = None) -> "Scenario":
+    def from_args(cls, a: argparse.Namespace | SimpleNamespace,
+                  codec: Codec | None = None) -> "Scenario":
         binding = getattr(a, "binding", None)
-        layout = open_layout(binding) if binding else ZmpLayout(codec or Codec())
+        layout: Any = open_layout(binding) if binding else ZmpLayout(codec or Codec())
         if getattr(a, "script", None):
             return cls.from_script(a.script, layout, a)
         v = z.load_vehicle(a.vehicle)
@@ -106,7 +109,8 @@ class Scenario:
                    dur, a.imu_noise, a.seed, getattr(layout, "codec", None) or layout.zmp, layout)
 
     @classmethod
-    def from_script(cls, path: str, layout=None, a=None) -> "Scenario":
+    def from_script(cls, path: str, layout: Any = None,
+                    a: argparse.Namespace | SimpleNamespace | None = None) -> "Scenario":
         """A scenario playing a script at the bus's sample period (layout:
         zmp.dbc's by default, or a binding's).  ScriptError (file:line: key:
         what) for a bad script or a period that is not the bus's."""
@@ -135,13 +139,14 @@ class Scenario:
     def inputs(self, k: int) -> tuple[float, float, float]:
         """(driver steering, speed, bank) of tick k, open loop."""
         if self.series is not None:
-            return self.series[k]
+            steer, speed, bank = self.series[k]
+            return steer, speed, bank
         return z.profile_eval(self.profile, k * self.dt), self.speed, self.bank
 
     def ticks(self) -> int:
         return int(math.floor(self.duration / self.dt + 0.5)) + 1
 
-    def noise(self):
+    def noise(self) -> Iterator[tuple[Any, ...]]:   # numpy floats, or 0.0
         import numpy as np
         rng = np.random.default_rng(self.seed)
         k = self.imu_noise
@@ -152,15 +157,17 @@ class Scenario:
             else:
                 yield (0.0, 0.0, 0.0)
 
-    def tick_frames(self, k: int, steer: float, imu: tuple, phi: float = 0.0,
-                    speed: float | None = None, bank: float | None = None) -> list:
+    def tick_frames(self, k: int, steer: float, imu: Sequence[float], phi: float = 0.0,
+                    speed: float | None = None, bank: float | None = None
+                    ) -> list[tuple[int, bytes]]:
         """The frames due at tick k, encoded, the sample message last (speed
         and bank: the tick's, default the scenario's)."""
-        return self.layout.frames(k, self.dt, quantities(
+        frames: list[tuple[int, bytes]] = self.layout.frames(k, self.dt, quantities(
             steer, self.speed if speed is None else speed,
             self.bank if bank is None else bank, imu, phi))
+        return frames
 
-    def open_loop(self):
+    def open_loop(self) -> Iterator[tuple[int, float, float, tuple[float, ...], dict[str, Any]]]:
         """Driver-only open-loop run through zmp_simulate at the IMU period:
         yields (tick, t, steer, imu, sample) with imu the sensor values
         (noise added) and sample the library's sample dict."""
@@ -179,9 +186,11 @@ class Scenario:
             imu = tuple(v + ei for v, ei in zip(sensors.imu(x, u), e))
             yield k, s["t"], s["steer"], imu, s
 
-    def _open_loop_series(self):
+    def _open_loop_series(self
+                          ) -> Iterator[tuple[int, float, float, tuple[float, ...], dict[str, Any]]]:
         """The script's series on the library's model at each tick's speed
         (zmp_simulate_series without a guard, tick by tick for the IMU)."""
+        assert self.series is not None   # a script's scenario
         plant = z.Plant(self.vehicle, self.series[0][1], self.dt, self.series[0][2])
         noise = self.noise()
         for k, (steer, speed, bank) in enumerate(self.series):
@@ -193,7 +202,7 @@ class Scenario:
             yield k, k * self.dt, steer, imu, s
             plant.step(steer)
 
-    def frames(self, t0: float = 0.0):
+    def frames(self, t0: float = 0.0) -> Iterator[tuple[float, int, bytes]]:
         """(timestamp, id, data) of the whole open-loop run, in send order."""
         for k, t, steer, imu, s in self.open_loop():
             for fid, data in self.tick_frames(k, steer, imu, s["x"][z.X_PHI],

@@ -288,7 +288,7 @@ class Script:
     name: str
     description: str
     vehicle_path: str
-    vehicle: object
+    vehicle: z.Vehicle
     dt: float
     initial: str
     speed0: float

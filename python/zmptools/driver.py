@@ -39,11 +39,14 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 from dataclasses import dataclass, field
+from typing import Any, Sequence
 
 from . import lib as z
 
 COURSES = ("iso3888-2", "iso3888-1", "curve", "points")
 STEER_LIMIT = 0.6      # rad of road-wheel angle a driver can put on
+
+Pt = tuple[float, float]   # (X, Y) in m
 
 
 @dataclass
@@ -53,7 +56,7 @@ class Pose:
     Y: float
     psi: float
 
-    def advance(self, x, speed: float, dt: float) -> "Pose":
+    def advance(self, x: Sequence[float], speed: float, dt: float) -> "Pose":
         """One sample on from the model state x (V, psi) at speed U."""
         V, psi = x[z.X_V], x[z.X_PSI]
         c, s = math.cos(psi), math.sin(psi)
@@ -69,18 +72,19 @@ class Lane:
     y_right: float
 
 
-def _lane_course(sections, widths, offsets) -> tuple[list, list]:
+def _lane_course(sections: Sequence[float], widths: Sequence[float],
+                 offsets: Sequence[float]) -> tuple[list[Pt], list[Lane]]:
     """Centre line and lanes of a lane-change course: sections (lengths of
     gated, open, gated, open, gated), widths of the three gates, and each
     gate's right edge Y."""
     xs = [0.0]
     for L in sections:
         xs.append(xs[-1] + L)
-    lanes = []
+    lanes: list[Lane] = []
     for i, (w, yr) in enumerate(zip(widths, offsets)):
         lanes.append(Lane(xs[2 * i], xs[2 * i + 1], yr - w, yr))
     centres = [(ln.y_left + ln.y_right) / 2 for ln in lanes]
-    pts = []
+    pts: list[Pt] = []
     for i, ln in enumerate(lanes):
         for x in _linspace(ln.x0, ln.x1, 0.5):
             pts.append((x, centres[i]))
@@ -97,15 +101,15 @@ def _linspace(a: float, b: float, step: float) -> list[float]:
     return [a + (b - a) * i / n for i in range(n + 1)]
 
 
-def _dedupe(pts):
-    out = []
+def _dedupe(pts: Sequence[Pt]) -> list[Pt]:
+    out: list[Pt] = []
     for p in pts:
         if not out or math.hypot(p[0] - out[-1][0], p[1] - out[-1][1]) > 1e-9:
             out.append(p)
     return out
 
 
-def iso3888_2(width: float) -> tuple[list, list]:
+def iso3888_2(width: float) -> tuple[list[Pt], list[Lane]]:
     w1, w3 = 1.1 * width + 0.25, width + 1.0
     w5 = max(3.0, 1.3 * width + 0.25)
     # Y right: lane 1 right edge at +w1/2 (centred on 0); lane 3 right edge
@@ -115,15 +119,15 @@ def iso3888_2(width: float) -> tuple[list, list]:
     return _lane_course((12.0, 13.5, 11.0, 12.5, 12.0), (w1, w3, w5), (r1, r3, r1))
 
 
-def iso3888_1(width: float) -> tuple[list, list]:
+def iso3888_1(width: float) -> tuple[list[Pt], list[Lane]]:
     w1, w3, w5 = 1.1 * width + 0.25, 1.2 * width + 0.25, 1.3 * width + 0.25
     r1 = w1 / 2
     return _lane_course((15.0, 30.0, 25.0, 25.0, 15.0), (w1, w3, w5), (r1, r1 - 3.5, r1))
 
 
-def arc(radius: float, arc_deg: float, side: float) -> list:
+def arc(radius: float, arc_deg: float, side: float) -> list[Pt]:
     n = max(8, int(radius * math.radians(arc_deg) / 0.5))
-    pts = []
+    pts: list[Pt] = []
     for i in range(n + 1):
         a = math.radians(arc_deg) * i / n
         pts.append((radius * math.sin(a), side * radius * (1 - math.cos(a))))
@@ -133,10 +137,10 @@ def arc(radius: float, arc_deg: float, side: float) -> list:
 @dataclass
 class Path:
     """A polyline with arc length, for nearest points and look-ahead."""
-    pts: list
-    s: list = field(default_factory=list)
+    pts: list[Pt]
+    s: list[float] = field(default_factory=list)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self.s = [0.0]
         for a, b in zip(self.pts, self.pts[1:]):
             self.s.append(self.s[-1] + math.hypot(b[0] - a[0], b[1] - a[1]))
@@ -186,10 +190,10 @@ class Path:
         return x0 + u * (x1 - x0), y0 + u * (y1 - y0)
 
 
-def understeer_gradient(v) -> float:
+def understeer_gradient(v: z.Vehicle) -> float:
     """K_us = m/L (b/C_f' - a/C_r'), rad per m/s^2 (C' = -C > 0)."""
     L = v.a + v.b
-    return v.m / L * (v.b / -v.c_f - v.a / -v.c_r)
+    return float(v.m / L * (v.b / -v.c_f - v.a / -v.c_r))
 
 
 @dataclass
@@ -197,8 +201,8 @@ class Follow:
     """A follow segment: the course (in the segment's start frame) and the
     driver's parameters."""
     course: str
-    pts: list
-    lanes: list
+    pts: list[Pt]
+    lanes: list[Lane]
     width: float
     preview: float
     lag: float
@@ -207,17 +211,17 @@ class Follow:
     k_us: float = 0.0
     dt: float = 0.01
 
-    def bind(self, script, seg) -> None:
+    def bind(self, script: Any, seg: Any) -> None:
         self.dt = script.dt
 
-    def course_time(self, speed_hint=None):
+    def course_time(self, speed_hint: float | None = None) -> float | None:
         return None
 
     def driver(self, steer0: float) -> "Driver":
         return Driver(self, steer0)
 
 
-def follow_from_table(t, vehicle) -> Follow:
+def follow_from_table(t: Any, vehicle: z.Vehicle) -> Follow:
     """[segment.follow] of a script (a script.Table)."""
     course = t.text("course", COURSES, required=True)
     width = t.qty("vehicle_width", ("m",), default=vehicle.t_r + 0.3, positive=True)
@@ -226,7 +230,7 @@ def follow_from_table(t, vehicle) -> Follow:
     preview = t.qty("preview", ("s",), default=0.5, positive=True)
     lag = t.qty("lag", ("s",), default=0.1, positive=True)
     lead = t.qty("lead", ("m",), default=10.0, nonneg=True)
-    lanes = []
+    lanes: list[Lane] = []
     if course == "iso3888-2":
         pts, lanes = iso3888_2(width)
     elif course == "iso3888-1":
@@ -272,9 +276,9 @@ class Driver:
     def __init__(self, f: Follow, steer0: float):
         self.f = f
         self.delta = steer0
-        self.path = None
+        self.path: Path | None = None
         self.hint = 0
-        self.origin = None
+        self.origin: Pose | None = None
         self.alpha = 1.0 - math.exp(-f.dt / f.lag)
 
     def _anchor(self, pose: Pose) -> None:
@@ -288,6 +292,7 @@ class Driver:
             pose = Pose(0.0, 0.0, 0.0)
         if self.path is None:
             self._anchor(pose)
+        assert self.path is not None   # anchored above
         s_now, _, self.hint = self.path.project(pose.X, pose.Y, self.hint)
         Ld = max(5.0, speed * self.f.preview)
         Xt, Yt = self.path.point_at(s_now + Ld)

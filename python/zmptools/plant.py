@@ -35,7 +35,7 @@ from typing import Sequence
 from . import cli
 from . import lib as z
 from . import secoc
-from .canlink import Link
+from .canlink import Link, Received
 from .dbc import Codec
 from .layout import LayoutError
 from .pacing import Pacer
@@ -181,7 +181,7 @@ class SteeringEcu:
         self.limits, self.dt = limits, dt
         self.active, self.request = False, 0.0
         self.applied = 0.0          # steering applied on the last tick
-        self.since = None           # plant time the running correction began
+        self.since: float | None = None   # plant time the running correction began
         self.rejected: dict[str, int] = {}
         self.accepted = 0
         self.brake: BrakeEcu | None = None     # the brake ECU beside it (run)
@@ -309,7 +309,9 @@ class _Inputs:
     def __init__(self, scn: Scenario):
         from . import driver as drv
         from . import script as S
-        self.scn, self.player, self.pose = scn, None, None
+        self.scn = scn
+        self.player: S.Player | None = None
+        self.pose: drv.Pose | None = None
         self.trim = 0.0
         if scn.script is not None and scn.script.has_driver():
             self.player = S.Player(scn.script)
@@ -333,7 +335,7 @@ class _Inputs:
         return self.player.driver.path_error(self.pose)
 
     def stepped(self, x, speed: float) -> None:
-        if self.player is not None:
+        if self.player is not None and self.pose is not None:   # a script's driver
             self.pose = self.pose.advance(x, speed, self.scn.dt)
             self.player.observe(self.pose)
 
@@ -370,6 +372,7 @@ def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = Tr
             pacer = Pacer()
         elif pace > 0:
             pacer = Pacer(rebase_s=2 * scn.dt * pace)
+        r: Received | None   # a frame of zmpd's, or None at a timeout
         for k in range(scn.ticks()):
             t = k * scn.dt
             if pacer and mode == "realtime":
@@ -405,7 +408,7 @@ def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = Tr
             imu_ctr = scn.layout.sample_counter(frames[-1][1])
             if pacer:
                 pacer.sent(t * (pace if mode == "lockstep" else 1.0))
-            status = None
+            status: Received | None = None
             if mode == "lockstep":
                 deadline = time.monotonic() + timeout
                 while status is None:

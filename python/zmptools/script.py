@@ -21,14 +21,14 @@ import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
+from typing import Any, NoReturn, Sequence
 
 from . import lib as z
 
 try:
     import tomllib
 except ModuleNotFoundError:   # Python < 3.11: the tools run, scripts do not
-    tomllib = None
+    tomllib = None  # type: ignore[assignment]
 
 VERSION = 1
 COLUMNS = "t_s,steer_rad,speed_mps,bank_rad"
@@ -136,7 +136,7 @@ class Table:
         self.ctx, self.data, self.path = ctx, data, path
         self.used: set[str] = set()
 
-    def fail(self, key: str, what: str):
+    def fail(self, key: str, what: str) -> NoReturn:
         self.ctx.fail(self.path + (key,), what)
 
     def has(self, name: str, units=()) -> bool:
@@ -170,7 +170,9 @@ class Table:
             self.fail(key, f"{v:g} must not be negative")
         if found[0] == "pct":
             return math.atan(v / 100.0)
-        return v * UNITS[found[0]]
+        scale = UNITS[found[0]]
+        assert scale is not None   # only pct has none, handled above
+        return v * scale
 
     def key_of(self, name: str, units) -> str:
         """The key a quantity was given under (for a range message)."""
@@ -221,7 +223,7 @@ class Ctx:
     file: str
     lines: Lines
 
-    def fail(self, path: tuple, what: str):
+    def fail(self, path: tuple[Any, ...], what: str) -> NoReturn:
         key = ".".join(str(p) for p in path if not isinstance(p, int)) or "script"
         raise ScriptError(f"{self.file}:{self.lines.of(path)}: {key}: {what}")
 
@@ -233,7 +235,7 @@ class Channel:
     """One of steer / speed / bank over a segment: kind and SI parameters."""
     kind: str
     p: dict = field(default_factory=dict)
-    profile: object = None        # a libzmp profile for evasive/fishhook/sine_dwell
+    profile: Any = None        # a libzmp profile for evasive/fishhook/sine_dwell
 
 
 @dataclass
@@ -245,7 +247,7 @@ class Segment:
     speed: Channel | None = None
     bank: Channel | None = None
     csv: list | None = None        # [(steer, speed, bank)] at the script's dt
-    follow: object = None          # a driver.Course plus driver parameters
+    follow: Any = None          # a driver.Course plus driver parameters
     line: int = 0
 
 
@@ -406,7 +408,7 @@ def read_series_csv(path: Path, origin: str, dt: float, ctx_fail) -> list:
     if size > (MAX_CSV_ROWS + 1) * (MAX_CSV_LINE + 1):
         ctx_fail(f"{path}: {size} bytes: more than {MAX_CSV_ROWS} rows of at most "
                  f"{MAX_CSV_LINE} characters can hold")
-    rows = []
+    rows: list[tuple[float, ...]] = []
     names = COLUMNS.split(",")
     with open(path, newline="") as f:
         head = f.readline().rstrip("\r\n")
@@ -615,8 +617,8 @@ class Player:
         self.cur = [s.steer0, s.speed0, s.bank0]   # values at the segment start
         self.seg_i = -1
         self.last = (s.steer0, s.speed0, s.bank0)
-        self.driver = None
-        self.pose = None
+        self.driver: Any = None     # a driver.Driver while a follow segment plays
+        self.pose: Any = None
 
     def _segment_at(self, t: float):
         segs = self.s.segments

@@ -234,7 +234,7 @@ class BrakeEcu:
         self.limits, self.dt, self.brakes = limits, dt, brakes
         self.active, self.force, self.side = False, 0.0, 0
         self.applied = 0.0          # force applied on the last tick
-        self.since = None
+        self.since: float | None = None
         self.rejected: dict[str, int] = {}
         self.accepted = 0
 
@@ -472,6 +472,7 @@ def _take(out: Run, r, ecu: SteeringEcu, t: float, last_status):
             out.brake_peak_request = max(out.brake_peak_request, f)
             out.brake_max_step = max(out.brake_max_step, abs(f - out._brake_last))
         out._brake_last = f
+        assert ecu.brake is not None   # run() gives the steering ECU its brake ECU
         ecu.brake.request(r.sig, t)
     elif r.name == "ZMP_DIAG":
         out.diag.append(r.sig)

@@ -213,6 +213,12 @@ check-daemon-cli: $(ZMPD)
 	    rc=0; $(ZMPD) --binding $(ZMPD_TEST_DIR)/bad.bind.ini --replay /dev/null 2>$(ZMPD_TEST_DIR)/bad.err || rc=$$?; \
 	    if [ $$rc -ne 2 ] || ! grep -q 'bad.bind.ini:2: bogus: unknown key' $(ZMPD_TEST_DIR)/bad.err; then \
 	        echo "zmpd with a bad binding: exit $$rc, want 2 and file:line: key: what"; cat $(ZMPD_TEST_DIR)/bad.err; exit 1; fi
+	@# The brake strategy needs the binding's brake request id.
+	@grep -v '^brake' bindings/zmp.bind.ini > $(ZMPD_TEST_DIR)/nobrake.bind.ini; \
+	    rc=0; $(ZMPD) $(ZMPD_GOLDEN_ARGS) -s brake --binding $(ZMPD_TEST_DIR)/nobrake.bind.ini \
+	        --replay $(ZMPD_GOLDEN)/return.log >/dev/null 2>$(ZMPD_TEST_DIR)/nobrake.err || rc=$$?; \
+	    if [ $$rc -ne 2 ] || ! grep -q 'nobrake.bind.ini: \[output\]: brake: missing' $(ZMPD_TEST_DIR)/nobrake.err; then \
+	        echo "zmpd -s brake without [output] brake: exit $$rc, want 2:"; cat $(ZMPD_TEST_DIR)/nobrake.err; exit 1; fi
 	@# A config that is not a regular file is refused at once, naming it
 	@# (/dev/zero was read for ever, a directory taken as an empty file).
 	@set -e; for f in /dev/zero /tmp; do \

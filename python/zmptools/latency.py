@@ -26,7 +26,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Sequence
+from typing import Any, IO, Iterable, Sequence
 
 from .dbc import Codec, counter_of
 from .lib import default_vehicle_path
@@ -38,7 +38,7 @@ CAN_RAW_RECV_OWN_MSGS = 4
 ECHO_ID, PYMON_ID = 0x7E1, 0x7E2
 
 
-def open_raw(iface, ids):
+def open_raw(iface: str, ids: Iterable[int]) -> socket.socket:
     s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
     s.setsockopt(socket.SOL_CAN_RAW, socket.CAN_RAW_FILTER,
                  b"".join(struct.pack("=II", i, socket.CAN_SFF_MASK) for i in ids))
@@ -48,7 +48,7 @@ def open_raw(iface, ids):
     return s
 
 
-def recv_ts(s):
+def recv_ts(s: socket.socket) -> tuple[int, bytes, int]:
     msg, anc, _, _ = s.recvmsg(FRAME, 64)
     fid, dlc, data = struct.unpack(CAN_FMT, msg)
     ts = 0
@@ -59,19 +59,21 @@ def recv_ts(s):
     return fid & socket.CAN_SFF_MASK, data[:dlc], ts
 
 
-def pct(xs, q):
+def pct(xs: Iterable[float], q: float) -> float:
     xs = sorted(xs)
     return xs[min(len(xs) - 1, int(q * (len(xs) - 1) + 0.5))]
 
 
-def measure(iface, codec, n, responders, timeout=2.0):
+def measure(iface: str, codec: Codec, n: int, responders: Sequence[int], timeout: float = 2.0
+            ) -> tuple[dict[int, list[float]], dict[int, int]]:
     """Send n IMU frames one at a time; per responder id the latencies (us)
     from our IMU frame's kernel timestamp to the answer's."""
     imu = codec.frame_id("IMU")
     status = codec.frame_id("ZMP_STATUS")
     s = open_raw(iface, [imu] + list(responders))
     s.settimeout(timeout)
-    lat: dict[int, list[float | None]] = {r: [] for r in responders}
+    # per responder: its kernel stamp (ns), None while unanswered, then the latency (us)
+    lat: dict[int, list[Any]] = {r: [] for r in responders}
     lost = {r: 0 for r in responders}
     try:
         for k in range(n):
@@ -106,7 +108,7 @@ def measure(iface, codec, n, responders, timeout=2.0):
     return lat, lost
 
 
-def _frame(codec, name, sig):
+def _frame(codec: Codec, name: str, sig: dict[str, Any]) -> tuple[int, int, bytes]:
     fid, data = codec.encode(name, sig)
     return fid, 8, data
 
@@ -138,7 +140,7 @@ def python_monitor(iface: str, n: int) -> None:
     print(json.dumps({"frames": received, "imu": done, "cpu_s": cpu}), flush=True)
 
 
-def start(cmd, ready_text, log):
+def start(cmd: list[str], ready_text: str, log: IO[str]) -> subprocess.Popen[str]:
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE if ready_text == "ready" else subprocess.DEVNULL,
                          stderr=log, text=True)
     deadline = time.monotonic() + 60
@@ -157,7 +159,7 @@ def start(cmd, ready_text, log):
     raise RuntimeError(f"{cmd[0]} did not start")
 
 
-def input_ids():
+def input_ids() -> tuple[list[int], int]:
     """The ids zmpd receives with its default binding, and its sample id."""
     from .layout import BoundLayout
     from .lib import repo_root
@@ -165,7 +167,7 @@ def input_ids():
     return [m["fid"] for m in lay.msgs.values()], lay.sample_id
 
 
-def strace_attach(pid: int, out: Path):
+def strace_attach(pid: int, out: Path) -> subprocess.Popen[bytes] | None:
     """strace -c on a running process, or None without strace."""
     import shutil
     if not shutil.which("strace"):
@@ -176,7 +178,7 @@ def strace_attach(pid: int, out: Path):
     return p
 
 
-def strace_calls(p, out: Path):
+def strace_calls(p: subprocess.Popen[bytes] | None, out: Path) -> int | None:
     """Total system calls strace -c counted, after stopping it."""
     if p is None:
         return None
@@ -214,7 +216,7 @@ def clocksource() -> str:
         return "?"
 
 
-def stop(p):
+def stop(p: subprocess.Popen[str]) -> None:
     p.send_signal(signal.SIGTERM)
     try:
         p.wait(10)

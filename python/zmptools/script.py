@@ -21,7 +21,7 @@ import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NoReturn, Sequence
+from typing import Any, Callable, IO, Iterable, NoReturn, Sequence
 
 from . import lib as z
 
@@ -81,9 +81,9 @@ class Lines:
     """Line of each table header and key: ("segment", 2, "steer", "kind")."""
 
     def __init__(self, text: str):
-        self.at: dict[tuple, int] = {}
+        self.at: dict[tuple[Any, ...], int] = {}
         counts: dict[str, int] = {}
-        table: tuple = ()
+        table: tuple[Any, ...] = ()
         depth = 0
         for no, line in enumerate(text.splitlines(), 1):
             if depth > 0:
@@ -113,7 +113,7 @@ class Lines:
                         table = parts
                 self.at.setdefault(table, no)
 
-    def of(self, path: tuple) -> int:
+    def of(self, path: tuple[Any, ...]) -> int:
         """The key's line, else its nearest enclosing key or table's."""
         p = tuple(path)
         while p:
@@ -130,7 +130,7 @@ class Table:
     their unit in the key (amplitude_deg), and what is left over is an
     unknown key."""
 
-    def __init__(self, ctx: "Ctx", data: dict, path: tuple):
+    def __init__(self, ctx: "Ctx", data: dict[str, Any], path: tuple[Any, ...]):
         if not isinstance(data, dict):
             ctx.fail(path, "must be a table")
         self.ctx, self.data, self.path = ctx, data, path
@@ -139,11 +139,11 @@ class Table:
     def fail(self, key: str, what: str) -> NoReturn:
         self.ctx.fail(self.path + (key,), what)
 
-    def has(self, name: str, units=()) -> bool:
+    def has(self, name: str, units: Sequence[str] = ()) -> bool:
         return name in self.data or any(f"{name}_{u}" in self.data for u in units)
 
-    def qty(self, name: str, units, default=None, required=False, positive=False,
-            nonneg=False):
+    def qty(self, name: str, units: Sequence[str], default: float | None = None,
+            required: bool = False, positive: bool = False, nonneg: bool = False) -> Any:
         """A number in SI from NAME_UNIT; a bare NAME is a missing unit."""
         if name in self.data:
             self.used.add(name)
@@ -174,11 +174,12 @@ class Table:
         assert scale is not None   # only pct has none, handled above
         return v * scale
 
-    def key_of(self, name: str, units) -> str:
+    def key_of(self, name: str, units: Sequence[str]) -> str:
         """The key a quantity was given under (for a range message)."""
         return next((f"{name}_{u}" for u in units if f"{name}_{u}" in self.data), name)
 
-    def text(self, name: str, choices=None, default=None, required=False):
+    def text(self, name: str, choices: Sequence[str] | None = None, default: str | None = None,
+             required: bool = False) -> Any:
         if name not in self.data:
             if required:
                 self.fail(name, "missing")
@@ -206,7 +207,7 @@ class Table:
         self.used.add(name)
         return Table(self.ctx, self.data[name], self.path + (name,))
 
-    def raw(self, name: str):
+    def raw(self, name: str) -> Any:
         if name in self.data:
             self.used.add(name)
             return self.data[name]
@@ -234,7 +235,7 @@ class Ctx:
 class Channel:
     """One of steer / speed / bank over a segment: kind and SI parameters."""
     kind: str
-    p: dict = field(default_factory=dict)
+    p: dict[str, Any] = field(default_factory=dict)
     profile: Any = None        # a libzmp profile for evasive/fishhook/sine_dwell
 
 
@@ -246,7 +247,7 @@ class Segment:
     steer: Channel | None = None
     speed: Channel | None = None
     bank: Channel | None = None
-    csv: list | None = None        # [(steer, speed, bank)] at the script's dt
+    csv: list[tuple[float, float, float]] | None = None   # [(steer, speed, bank)] at the script's dt
     follow: Any = None          # a driver.Course plus driver parameters
     line: int = 0
 
@@ -297,7 +298,7 @@ class Script:
     bank0: float
     steer0: float
     guard: Guard
-    segments: list
+    segments: list[Segment]
     duration: float
 
     def has_driver(self) -> bool:
@@ -396,7 +397,8 @@ def _bank_channel(t: Table) -> Channel:
     return c
 
 
-def read_series_csv(path: Path, origin: str, dt: float, ctx_fail) -> list:
+def read_series_csv(path: Path, origin: str, dt: float,
+                    ctx_fail: Callable[[str], NoReturn]) -> list[tuple[float, float, float]]:
     """A recorded (t, steer, speed, bank) series at the script's period, as
     strict as `zmp sim --input`: header, finite numbers, time from 0 on the
     grid, increasing, and at most MAX_CSV_ROWS rows (a larger file is refused
@@ -408,7 +410,7 @@ def read_series_csv(path: Path, origin: str, dt: float, ctx_fail) -> list:
     if size > (MAX_CSV_ROWS + 1) * (MAX_CSV_LINE + 1):
         ctx_fail(f"{path}: {size} bytes: more than {MAX_CSV_ROWS} rows of at most "
                  f"{MAX_CSV_LINE} characters can hold")
-    rows: list[tuple[float, ...]] = []
+    rows: list[tuple[float, float, float, float]] = []
     names = COLUMNS.split(",")
     with open(path, newline="") as f:
         head = f.readline().rstrip("\r\n")
@@ -449,7 +451,7 @@ def read_series_csv(path: Path, origin: str, dt: float, ctx_fail) -> list:
             rows.append((t, steer, speed, bank))
     if len(rows) < 2:
         raise ScriptError(f"{path}: row: at least 2 samples are needed")
-    return [r[1:] for r in rows]
+    return [(steer, speed, bank) for _, steer, speed, bank in rows]
 
 
 def load(path: str | Path) -> Script:
@@ -557,7 +559,7 @@ def load(path: str | Path) -> Script:
             if fol is not None:
                 t.fail("follow", "a csv segment takes its steering from its file")
 
-            def cfail(what, _t=t):
+            def cfail(what: str, _t: Table = t) -> NoReturn:
                 _t.fail("csv", what)
             seg.csv = read_series_csv(_resolve(path.parent, csv_name), origin, dt, cfail)
             n_dur = (len(seg.csv) - 1) * dt
@@ -591,8 +593,9 @@ def load(path: str | Path) -> Script:
 class _Steady:
     """Steady-state steering per yaw rate and bank at a speed (for curves)."""
 
-    def __init__(self, v):
-        self.v, self.cache = v, {}
+    def __init__(self, v: z.Vehicle):
+        self.v = v
+        self.cache: dict[float, tuple[float, float]] = {}
 
     def steer_for(self, speed: float, radius: float, side: float, bank: float) -> float:
         key = round(speed, 6)
@@ -620,7 +623,7 @@ class Player:
         self.driver: Any = None     # a driver.Driver while a follow segment plays
         self.pose: Any = None
 
-    def _segment_at(self, t: float):
+    def _segment_at(self, t: float) -> Segment | None:
         segs = self.s.segments
         while self.seg_i + 1 < len(segs) and t >= segs[self.seg_i + 1].t0 - 1e-9:
             self.seg_i += 1
@@ -656,7 +659,7 @@ class Player:
         self.last = (steer, speed, bank)
         return self.last
 
-    def observe(self, pose) -> None:
+    def observe(self, pose: Any) -> None:
         """The vehicle's global pose after the step: (X, Y, psi) (driver.Pose)."""
         self.pose = pose
 
@@ -675,7 +678,7 @@ def _steer(c: Channel | None, v0: float, t0: float, tt: float, T: float, t: floa
     if c.kind == "ramp":
         return _blend(v0, c.p["to"], tt, T)
     if c.kind == "sine":
-        return v0 + c.p["amplitude"] * math.sin(2 * math.pi * c.p["frequency"] * tt)
+        return float(v0 + c.p["amplitude"] * math.sin(2 * math.pi * c.p["frequency"] * tt))
     c.profile.start, c.profile.offset = t0, v0
     return z.profile_eval(c.profile, t)
 
@@ -721,7 +724,7 @@ def compile_series(s: Script) -> list[tuple[float, float, float, float]]:
     return out
 
 
-def write_csv(rows, f) -> None:
+def write_csv(rows: Iterable[Sequence[float]], f: IO[str]) -> None:
     """The series exactly: %.17g reads back to the same doubles."""
     f.write(COLUMNS + "\n")
     for t, steer, speed, bank in rows:
@@ -732,11 +735,11 @@ def write_csv(rows, f) -> None:
 
 @dataclass
 class LoopRun:
-    rows: list = field(default_factory=list)
+    rows: list[dict[str, Any]] = field(default_factory=list)
     t_trigger: float = -1.0
 
     def peak(self) -> float:
-        return max(abs(r["yzmp"]) for r in self.rows)
+        return float(max(abs(r["yzmp"]) for r in self.rows))
 
     def peak_path_error(self) -> float:
         e = [abs(r["path_error"]) for r in self.rows if r["path_error"] == r["path_error"]]

@@ -9,7 +9,6 @@ from typing import TextIO
 
 from .. import lib as z
 from .. import mb
-from .maneuver import Maneuver, up_slope
 from .multibody import MbRunner
 from .rows import Row
 from .settings import ACCEPT, PREVIEW_MAX, PREVIEW_STEP
@@ -48,27 +47,23 @@ def brake_grid(v: z.Vehicle, runner: MbRunner, amplitudes_deg: list[float],
     model's minimum preview for braking, and the multibody vehicle braked
     by the same guard at that preview (lift = a tire below LIFT_FRACTION)."""
     rows = []
-    vmax = runner.params.steering.v_max
-    for a in amplitudes_deg:
-        for fr in freqs:
-            prof = up_slope(Maneuver("evasive", a, fr), runner.bank).profile(vmax)
-            off = runner.run(prof, z.STRATEGY_NONE, 0.0, stop_at_lift=True, record=False)
-            st, t, peak, lost = linear_min_preview(v, runner, prof)
-            row: Row = {"amplitude_deg": a, "frequency_hz": round(fr, 6),
-                        "driver_lift": off.t_lift >= 0, "lin_status": st, "lin_preview": t,
-                        "lin_peak": peak, "lin_speed_lost": lost, "mb_lift": None,
-                        "mb_min_load": None, "mb_speed_lost": None, "mb_brake_peak": None}
-            if st == "found":
-                rb = runner.run(prof, preview=t, record=False, guard_cfg=brake_guard())
-                row.update({"mb_lift": rb.t_lift >= 0, "mb_min_load": rb.min_load_fraction,
-                            "mb_speed_lost": rb.speed_lost, "mb_brake_peak": rb.brake_peak})
-            rows.append(row)
-            if log:
-                mbs = ("-" if row["mb_lift"] is None else
-                       "LIFT" if row["mb_lift"] else "ok (%.3f)" % row["mb_min_load"])
-                print("  %4.1f deg %4.2f Hz: driver %s, linear %s %s, multibody %s" % (
-                    a, fr, "LIFT" if row["driver_lift"] else "-", st,
-                    "%.2f s" % t if st == "found" else "", mbs), file=log)
+    for a, fr, prof, off in runner.driver_alone_cells(amplitudes_deg, freqs):
+        st, t, peak, lost = linear_min_preview(v, runner, prof)
+        row: Row = {"amplitude_deg": a, "frequency_hz": round(fr, 6),
+                    "driver_lift": off.t_lift >= 0, "lin_status": st, "lin_preview": t,
+                    "lin_peak": peak, "lin_speed_lost": lost, "mb_lift": None,
+                    "mb_min_load": None, "mb_speed_lost": None, "mb_brake_peak": None}
+        if st == "found":
+            rb = runner.run(prof, preview=t, record=False, guard_cfg=brake_guard())
+            row.update({"mb_lift": rb.t_lift >= 0, "mb_min_load": rb.min_load_fraction,
+                        "mb_speed_lost": rb.speed_lost, "mb_brake_peak": rb.brake_peak})
+        rows.append(row)
+        if log:
+            mbs = ("-" if row["mb_lift"] is None else
+                   "LIFT" if row["mb_lift"] else "ok (%.3f)" % row["mb_min_load"])
+            print("  %4.1f deg %4.2f Hz: driver %s, linear %s %s, multibody %s" % (
+                a, fr, "LIFT" if row["driver_lift"] else "-", st,
+                "%.2f s" % t if st == "found" else "", mbs), file=log)
     return rows
 
 

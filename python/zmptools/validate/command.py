@@ -57,6 +57,14 @@ def list_arg(lo: float, hi: float, most: int = 200) -> Callable[[str], str]:
     return parse
 
 
+def contour_grid_args(p: argparse.ArgumentParser) -> None:
+    """--amplitudes and --frequencies, by default the validated contour grid's."""
+    p.add_argument("--amplitudes", default="2:8:7", type=list_arg(-45.0, 45.0),
+                   help="deg: a,b,c or start:stop:count (default: the contour's 2:8:7)")
+    p.add_argument("--frequencies", default="0.2:1.6:8", type=list_arg(0.01, 10.0),
+                   help="Hz (default: the contour's 0.2:1.6:8)")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     return cli.guard("zmp-validate", _main, argv)
 
@@ -103,10 +111,7 @@ def _main(argv: Sequence[str] | None) -> int:
     q.add_argument("-o", "--output", default="-")
     d = sub.add_parser("defaults", help="zmpd's shipped settings on the contour grid, "
                                         "multibody vehicle: lift per cell")
-    d.add_argument("--amplitudes", default="2:8:7", type=list_arg(-45.0, 45.0),
-                   help="deg: a,b,c or start:stop:count (default: the contour's 2:8:7)")
-    d.add_argument("--frequencies", default="0.2:1.6:8", type=list_arg(0.01, 10.0),
-                   help="Hz (default: the contour's 0.2:1.6:8)")
+    contour_grid_args(d)
     d.add_argument("--horizon", type=cli.number(0.02, 0.8), default=ZMPD_HORIZON,
                    help="s (default 0.4, zmpd's)")
     d.add_argument("--y-max", type=cli.number(0.05, 2.0), default=ZMPD_Y_MAX,
@@ -114,10 +119,7 @@ def _main(argv: Sequence[str] | None) -> int:
     d.add_argument("--csv", default=None, type=cli.output_path, help="also write the rows")
     b = sub.add_parser("brake", help="the brake strategy on both models over the contour grid: "
                                      "the linear preview for braking, lift on the multibody")
-    b.add_argument("--amplitudes", default="2:8:7", type=list_arg(-45.0, 45.0),
-                   help="deg: a,b,c or start:stop:count (default: the contour's 2:8:7)")
-    b.add_argument("--frequencies", default="0.2:1.6:8", type=list_arg(0.01, 10.0),
-                   help="Hz (default: the contour's 0.2:1.6:8)")
+    contour_grid_args(b)
     b.add_argument("--csv", default=None, type=cli.output_path, help="also write the rows")
     r = sub.add_parser("trace", help="yZMP time traces of one evasive manoeuvre, both models")
     r.add_argument("--amplitude", type=cli.number(-45.0, 45.0), default=3.0, help="deg")

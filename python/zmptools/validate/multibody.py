@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 from .. import bridge, mb
 from .. import lib as z
+from .maneuver import Maneuver, up_slope
 from .settings import BANK, DT, MPC_STEP, SETTLE_AFTER, SPEED
 
 
@@ -92,6 +93,18 @@ class MbRunner:
         def drive(k: int) -> tuple[float, float, float]:
             return z.profile_eval(prof, k * dt), self.speed, self.bank
         return self._loop(drive, n, g, preview, stop_at_lift, record, start, after_lift)
+
+    def driver_alone_cells(self, amplitudes_deg: Sequence[float], freqs: Sequence[float]
+                           ) -> Iterator[tuple[float, float, z.Profile, MbResult]]:
+        """Each cell of an amplitude x frequency grid, in order: its evasive
+        profile (steering up the slope, at the parameter set's rate limit)
+        and the driver's run alone, up to the lift."""
+        vmax = self.params.steering.v_max
+        for a in amplitudes_deg:
+            for fr in freqs:
+                prof = up_slope(Maneuver("evasive", a, fr), self.bank).profile(vmax)
+                yield a, fr, prof, self.run(prof, z.STRATEGY_NONE, 0.0, stop_at_lift=True,
+                                            record=False)
 
     def run_series(self, series: Sequence[tuple[float, float, float]], guard_cfg: z.GuardConfig,
                    preview: float, record: bool = True) -> MbResult:

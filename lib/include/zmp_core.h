@@ -15,7 +15,10 @@
  *    prototype says otherwise.  zmp_strerror() names every code.
  *  - The caller owns every struct.  Only the functions marked ALLOCATES
  *    call malloc, and none of them is on the real-time path.
- *  - SI units, radians.  SAE body axes as in the paper.  Cornering
+ *  - SI units, radians.  SAE body axes as in the paper: a positive steering
+ *    angle gives positive yaw rate and lateral acceleration toward +y,
+ *    and a positive roll (or bank) leans toward +y.  zmp.dbc reads +y as
+ *    left; a real IMU's roll is then negated (docs/binding.md).  Cornering
  *    stiffnesses are negative (the paper's convention: F_y = C * alpha with
  *    alpha = (V + a r)/U - delta).
  *  - Full state x = [y V r phidot phi psi] (Eq. 3), plus [F_yf F_yr] with tire

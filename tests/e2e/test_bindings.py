@@ -25,7 +25,8 @@ _ref = {}
 def make_binding(tmp_path, layout, drop):
     """The shipped binding's zmp-bind arguments without the dropped inputs."""
     lines = (ROOT / "bindings" / LAYOUTS[layout]).read_text().splitlines()
-    gone = tuple("--input " + n for d in drop for n in NAMES[d])
+    gone = tuple("--input " + n for d in drop for n in NAMES[d]) \
+        + tuple("--invert " + d for d in drop)
     keep = [ln for ln in lines if not ln.startswith(gone)]
     args = [a for ln in keep if ln.strip() and not ln.startswith("#") for a in ln.split(None, 1)]
     out = tmp_path / f"{layout}-{'-'.join(drop) or 'full'}.bind.ini"

@@ -46,8 +46,10 @@ def zmpd_ini(tmp_path: Path, s: S.Script) -> str:
 def test_script_in_closed_loop_with_zmpd(path, zmpd_factory, iface, tmp_path):
     scn = Scenario.from_script(str(path), Codec())
     s = scn.script
-    zmpd_factory("-c", zmpd_ini(tmp_path, s))
-    res = closed_run(scn, iface, f"script-{s.name}", pace=0.0)
+    z = zmpd_factory("-c", zmpd_ini(tmp_path, s))
+    # z: a stall of the machine longer than stale_cycles makes an input stale
+    # and zmpd re-qualify it (counted), as in the other closed-loop tests
+    res = closed_run(scn, iface, f"script-{s.name}", pace=0.0, z=z)
     lib_on, lib_off = S.closed_loop(s, True), S.closed_loop(s, False)
     record(f"script_{s.name}", trigger_s=res.trigger_time(),
            lib_trigger_s=lib_on.t_trigger, peak_zmpd=round(res.peak(), 4),

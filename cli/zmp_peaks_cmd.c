@@ -29,9 +29,7 @@ static void peaks_help(FILE *f)
 int cmd_peaks(int argc, char **argv)
 {
     static const struct option opts[] = { COMMON_OPTS,
-                                          { "maneuver", required_argument, 0, OPT_MANEUVER },
-                                          { "amplitude", required_argument, 0, OPT_AMPLITUDE },
-                                          { "frequency", required_argument, 0, OPT_FREQUENCY },
+                                          MANEUVER_OPTS,
                                           { "max-preview", required_argument, 0, OPT_MAXPREV },
                                           { 0, 0, 0, 0 } };
     cli_scen_opts so;

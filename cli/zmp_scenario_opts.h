@@ -67,6 +67,14 @@ int cli_scen_build(const char *cmd, const cli_scen_opts *o, double speed, zmp_sc
         "help", no_argument, 0, 'h'                                                                \
     }
 
+/* The driver's manoeuvre of sim, sweep and peaks. */
+#define MANEUVER_OPTS                                                                              \
+    { "maneuver", required_argument, 0, OPT_MANEUVER },                                            \
+        { "amplitude", required_argument, 0, OPT_AMPLITUDE },                                      \
+    {                                                                                              \
+        "frequency", required_argument, 0, OPT_FREQUENCY                                           \
+    }
+
 #define COMMON_HELP                                                                                \
     "  --vehicle FILE     vehicle INI file (required)\n"                                           \
     "  --speed U          longitudinal speed, m/s (default 26.8)\n"                                \

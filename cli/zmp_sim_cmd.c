@@ -236,9 +236,7 @@ int cmd_sim(int argc, char **argv)
 {
     static const struct option opts[] = {
         COMMON_OPTS,
-        { "maneuver", required_argument, 0, OPT_MANEUVER },
-        { "amplitude", required_argument, 0, OPT_AMPLITUDE },
-        { "frequency", required_argument, 0, OPT_FREQUENCY },
+        MANEUVER_OPTS,
         { "preview", required_argument, 0, OPT_PREVIEW },
         { "no-correction", no_argument, 0, OPT_NOCORR },
         { "no-second-correction", no_argument, 0, OPT_NOSECOND },

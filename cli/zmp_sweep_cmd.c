@@ -202,9 +202,7 @@ static int sweep_write(const sweep_job *j, const char *man, double bank_deg, int
 int cmd_sweep(int argc, char **argv)
 {
     static const struct option opts[] = { COMMON_OPTS,
-                                          { "maneuver", required_argument, 0, OPT_MANEUVER },
-                                          { "amplitude", required_argument, 0, OPT_AMPLITUDE },
-                                          { "frequency", required_argument, 0, OPT_FREQUENCY },
+                                          MANEUVER_OPTS,
                                           { "jobs", required_argument, 0, OPT_JOBS },
                                           { "format", required_argument, 0, OPT_FORMAT },
                                           { "method", required_argument, 0, OPT_METHOD },

@@ -93,9 +93,9 @@ typedef enum zmp_guard_state {
  * When the driver's steering held over the horizon already keeps every
  * |yZMP_k| <= y_max no QP is solved and the driver steers.  docs/mpc.md. */
 #ifndef ZMP_MPC_N
-#define ZMP_MPC_N                                                                                  \
-    40 /* steps of the generated solver; lib.mk passes                                             \
-          the same number to the generator */
+/* steps of the generated solver; lib.mk passes the same number to the
+ * generator */
+#define ZMP_MPC_N 40
 #endif
 #ifndef ZMP_MPC_SLOTS
 #define ZMP_MPC_SLOTS 4 /* generated solvers: MPCs alive at once (threads) */
@@ -315,10 +315,9 @@ enum { ZMP_Z_YAW_RATE = 0, ZMP_Z_ROLL_RATE, ZMP_Z_LAT_ACCEL, ZMP_Z_ROLL };
 #define ZMP_SENSE_SETS 16 /* every subset, indexed by its mask */
 
 #ifndef ZMP_OBSERVER_MAX_ITER
-#define ZMP_OBSERVER_MAX_ITER                                                                      \
-    10000 /* Riccati doubling steps before NOCONV                                                  \
-             (9-15 settle it; a diverging one                                                      \
-             overflows long before) */
+/* Riccati doubling steps before NOCONV (9-15 settle it; a diverging one
+ * overflows long before) */
+#define ZMP_OBSERVER_MAX_ITER 10000
 #endif
 /* A set observes the state when, at every speed node, no combination of
  * the states keeps more than this fraction of the variance it would have
@@ -441,20 +440,19 @@ ZMP_API int zmp_sensor_rows(const zmp_model *m, double accel_x, double accel_z,
  * Accuracy: tests/unit/test_speed.c brakes 27 -> 12 m/s against a model
  * rebuilt exactly at every sample (docs/scenarios.md gives the figure). */
 #ifndef ZMP_SPEED_STEP
-#define ZMP_SPEED_STEP                                                                             \
-    0.1 /* m/s between exact nodes: the blend's error                                              \
-           falls as the square of it */
+/* m/s between exact nodes: the blend's error falls as the square of it */
+#define ZMP_SPEED_STEP 0.1
 #endif
 #ifndef ZMP_SPEED_MIN
-#define ZMP_SPEED_MIN                                                                              \
-    1.0 /* m/s: below it the 1/U terms of the linear                                               \
-           model blow up; a script stops above it */
+/* m/s: below it the 1/U terms of the linear model blow up; a script stops
+ * above it */
+#define ZMP_SPEED_MIN 1.0
 #endif
 
 #ifndef ZMP_SPEED_CACHE
-#define ZMP_SPEED_CACHE                                                                            \
-    4 /* exact nodes kept: the blend's two and one on                                              \
-         each side, for speed noise across a node */
+/* exact nodes kept: the blend's two and one on each side, for speed noise
+ * across a node */
+#define ZMP_SPEED_CACHE 4
 #endif
 
 typedef struct zmp_speed_node {
@@ -510,9 +508,8 @@ ZMP_API void zmp_stepper_step_mz(const zmp_stepper *s, const double *x, const do
 
 /* ---- simulation --------------------------------------------------------- */
 #ifndef ZMP_SIM_MAX_SAMPLES
-#define ZMP_SIM_MAX_SAMPLES                                                                        \
-    65536 /* 65 s at 1 ms: the slowest manoeuvre of                                                \
-             the paper needs under 20 s */
+/* 65 s at 1 ms: the slowest manoeuvre of the paper needs under 20 s */
+#define ZMP_SIM_MAX_SAMPLES 65536
 #endif
 #ifndef ZMP_SIM_MAX_PREVIEWS
 #define ZMP_SIM_MAX_PREVIEWS 256 /* 0..2.55 s in 0.01 s */

@@ -93,9 +93,9 @@ static int interior(const zmp_vehicle *v, zmp_model_kind kind, double U, double 
     return ZMP_OK;
 }
 
-int zmp_model_build(const zmp_vehicle *v, zmp_model_kind kind, double u, zmp_model *out)
+int zmp_model_build(const zmp_vehicle *v, zmp_model_kind kind, double U, zmp_model *out)
 {
-    if (!v || !out || !(u > 0.0) || !isfinite(u))
+    if (!v || !out || !(U > 0.0) || !isfinite(U))
         return ZMP_E_INVAL;
     if (kind != ZMP_MODEL_ROLL && kind != ZMP_MODEL_ROLL_LAG && kind != ZMP_MODEL_RIGID)
         return ZMP_E_INVAL;
@@ -103,7 +103,7 @@ int zmp_model_build(const zmp_vehicle *v, zmp_model_kind kind, double u, zmp_mod
         return ZMP_E_INVAL;
 
     double Ai[4][6], Bi[4][2];
-    int rc = interior(v, kind, u, Ai, Bi);
+    int rc = interior(v, kind, U, Ai, Bi);
     if (rc != ZMP_OK)
         return rc;
 
@@ -111,7 +111,7 @@ int zmp_model_build(const zmp_vehicle *v, zmp_model_kind kind, double u, zmp_mod
     memset(&m, 0, sizeof m);
     m.kind = kind;
     m.nx = kind == ZMP_MODEL_ROLL_LAG ? ZMP_NX_LAG : ZMP_NX;
-    m.speed = u;
+    m.speed = U;
     m.half_track = 0.5 * v->t_r;
     m.g = v->g;
 
@@ -126,17 +126,17 @@ int zmp_model_build(const zmp_vehicle *v, zmp_model_kind kind, double u, zmp_mod
         m.B[q2x[i]][1] = Bi[i][1];
     }
     m.A[ZMP_X_Y][ZMP_X_V] = 1.0;
-    m.A[ZMP_X_Y][ZMP_X_PSI] = u;
+    m.A[ZMP_X_Y][ZMP_X_PSI] = U;
     m.A[ZMP_X_PSI][ZMP_X_R] = 1.0;
     if (kind == ZMP_MODEL_ROLL_LAG) {
         /* sigma/U dF/dt + F = C alpha, alpha_f = (V + a r)/U - delta */
-        const double kf = u / v->sigma_f, kr = u / v->sigma_r;
-        m.A[ZMP_X_FYF][ZMP_X_V] = kf * v->c_f / u;
-        m.A[ZMP_X_FYF][ZMP_X_R] = kf * v->c_f * v->a / u;
+        const double kf = U / v->sigma_f, kr = U / v->sigma_r;
+        m.A[ZMP_X_FYF][ZMP_X_V] = kf * v->c_f / U;
+        m.A[ZMP_X_FYF][ZMP_X_R] = kf * v->c_f * v->a / U;
         m.A[ZMP_X_FYF][ZMP_X_FYF] = -kf;
         m.B[ZMP_X_FYF][0] = -kf * v->c_f;
-        m.A[ZMP_X_FYR][ZMP_X_V] = kr * v->c_r / u;
-        m.A[ZMP_X_FYR][ZMP_X_R] = -kr * v->c_r * v->b / u;
+        m.A[ZMP_X_FYR][ZMP_X_V] = kr * v->c_r / U;
+        m.A[ZMP_X_FYR][ZMP_X_R] = -kr * v->c_r * v->b / U;
         m.A[ZMP_X_FYR][ZMP_X_FYR] = -kr;
     }
 
@@ -146,14 +146,14 @@ int zmp_model_build(const zmp_vehicle *v, zmp_model_kind kind, double u, zmp_mod
         const double h = v->h, g = v->g;
         m.c_acc[ZMP_X_V] = -h / g;
         m.c_acc[ZMP_X_R] = v->i_xz / (v->m * g);
-        m.c_pos[ZMP_X_R] = -h * u / g;
+        m.c_pos[ZMP_X_R] = -h * U / g;
         m.d_pos[ZMP_U_BANK] = h;
     } else {
         /* Eq. (14) */
         const double h = v->h_sr, g = v->g;
         m.c_acc[ZMP_X_V] = -h / g;
         m.c_acc[ZMP_X_PHIDOT] = -v->i_xx / (v->m * g);
-        m.c_pos[ZMP_X_R] = -h * u / g;
+        m.c_pos[ZMP_X_R] = -h * U / g;
         m.c_pos[ZMP_X_PHI] = h;
         m.d_pos[ZMP_U_BANK] = h;
     }

@@ -189,7 +189,7 @@ typedef struct zmp_model {
     double g;                 /* gravity, m/s^2: the sensors' output */
 } zmp_model;
 
-ZMP_API int zmp_model_build(const zmp_vehicle *v, zmp_model_kind kind, double u, zmp_model *out);
+ZMP_API int zmp_model_build(const zmp_vehicle *v, zmp_model_kind kind, double U, zmp_model *out);
 /* Braking (docs/braking.md): the same model with its second input the yaw
  * moment of differential braking, N m about the vertical axis (sign of a
  * positive r), in place of the bank; the steering input stays.  Everything

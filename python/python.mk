@@ -41,7 +41,7 @@ $(ZMP_ECHO): $(O)/obj/tools/echo/echo.o
 .PHONY: check-python check-lint check-e2e bench-latency demo
 
 # The Python sources through ruff, then the package through mypy --strict
-# (python/pyproject.toml says which rules, and which modules are not yet strict).
+# (python/pyproject.toml says which rules; every module is strict).
 check-lint:
 	@echo "== ruff"
 	@$(CURDIR)/.venv/bin/ruff check --config python/pyproject.toml --output-format concise \

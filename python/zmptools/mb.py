@@ -41,6 +41,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass
+from typing import Any, Sequence
 
 from vehiclemodels.init_mb import init_mb
 from vehiclemodels.vehicle_dynamics_mb import vehicle_dynamics_mb
@@ -64,7 +65,7 @@ LIFT_FRACTION = 0.025       # wheel lift: F_z below 2.5 % of static (the
                             # paper's CarSim criterion, 2-3 %)
 
 
-def vertical_forces(x, p) -> tuple[float, float, float, float]:
+def vertical_forces(x: Sequence[float], p: Any) -> tuple[float, float, float, float]:
     """F_z of the LF, RF, LR, RR tires, N: vehicle_dynamics_mb's own lines."""
     fl = (x[S_ZU_F] + p.R_w * (math.cos(x[S_PHI_F]) - 1) - 0.5 * p.T_f * math.sin(x[S_PHI_F])) * p.K_zt
     fr = (x[S_ZU_F] + p.R_w * (math.cos(x[S_PHI_F]) - 1) + 0.5 * p.T_f * math.sin(x[S_PHI_F])) * p.K_zt
@@ -73,10 +74,10 @@ def vertical_forces(x, p) -> tuple[float, float, float, float]:
     return fl, fr, rl, rr
 
 
-def load_centre(fz, p) -> float:
+def load_centre(fz: Sequence[float], p: Any) -> float:
     """Lateral centre of the vertical loads, m, ISO (left positive)."""
     fl, fr, rl, rr = fz
-    return (0.5 * p.T_f * (fr - fl) + 0.5 * p.T_r * (rr - rl)) / (fl + fr + rl + rr)
+    return float((0.5 * p.T_f * (fr - fl) + 0.5 * p.T_r * (rr - rl)) / (fl + fr + rl + rr))
 
 
 @dataclass
@@ -86,16 +87,17 @@ class SteerStats:
     max_rate_asked: float = 0.0  # rad/s, largest |rate| of the target trajectory
     max_error: float = 0.0       # rad, largest |target - actual| after a step
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, float]:
         return {"steps": self.steps, "clipped": self.clipped,
                 "max_rate_asked": self.max_rate_asked, "max_error": self.max_error}
 
 
-_settled: dict = {}
-_unlimited_sets: dict = {}
+# (id of the set, speed, dt) -> (settled state, its static F_z)
+_settled: dict[tuple[int, float, float], tuple[list[float], tuple[float, float, float, float]]] = {}
+_unlimited_sets: dict[int, tuple[Any, Any]] = {}   # id(p) -> (p, p without a rate limit)
 
 
-def _unlimited(p):
+def _unlimited(p: Any) -> Any:
     if id(p) not in _unlimited_sets:
         q = copy.deepcopy(p)
         q.steering.v_max, q.steering.v_min = 1e3, -1e3
@@ -111,7 +113,7 @@ class MultibodyVehicle:
     there; docs/validation.md gives the step-size check.
     """
 
-    def __init__(self, p=None, speed: float = 26.8, dt: float = 2e-3,
+    def __init__(self, p: Any = None, speed: float = 26.8, dt: float = 2e-3,
                  bank: float = 0.0, rate_limit: bool = True, vehicle_id: int = 3):
         self.p = p if p is not None else bridge.load_params(vehicle_id)
         if not rate_limit:
@@ -120,7 +122,7 @@ class MultibodyVehicle:
             self.p = _unlimited(self.p)
         self.speed, self.dt, self.bank = speed, dt, bank
         self.rate_limit = rate_limit
-        self.h_sr = self.p.h_s - 0.5 * (self.p.h_raf + self.p.h_rar)
+        self.h_sr: float = self.p.h_s - 0.5 * (self.p.h_raf + self.p.h_rar)
         self.half_track = 0.5 * bridge.mean_track(self.p)
         self.stats = SteerStats()
         self._last_target: float | None = None
@@ -145,11 +147,11 @@ class MultibodyVehicle:
         self.coasting = self.coasting or self.brake_force > 0.0
 
     # -- integration -------------------------------------------------------
-    def _rhs(self, x, rate):
+    def _rhs(self, x: Sequence[float], rate: float) -> list[float]:
         acc = 0.0 if self.coasting else SPEED_GAIN * (self.speed - x[S_U])
         # The package clamps negative wheel speeds by writing into x: give it
         # a copy so RK4's stage states stay ours.
-        f = vehicle_dynamics_mb(list(x), [rate, acc], self.p)
+        f: list[float] = vehicle_dynamics_mb(list(x), [rate, acc], self.p)
         if self.bank != 0.0:
             sb, cb = G * math.sin(self.bank), G * (1.0 - math.cos(self.bank))
             for i in LAT_ACC:
@@ -160,7 +162,7 @@ class MultibodyVehicle:
             f[S_OMEGA + self.brake_wheel] -= self.brake_force * self.p.R_w / self.p.I_y_w
         return f
 
-    def _rk4(self, rate):
+    def _rk4(self, rate: float) -> None:
         x, h = self.x, self.dt
         k1 = self._rhs(x, rate)
         k2 = self._rhs([a + 0.5 * h * b for a, b in zip(x, k1)], rate)
@@ -170,7 +172,7 @@ class MultibodyVehicle:
                   for a, b, c, d, e in zip(x, k1, k2, k3, k4)]
         self.t += h
 
-    def _settle(self):
+    def _settle(self) -> tuple[list[float], tuple[float, float, float, float]]:
         bank, self.bank = self.bank, 0.0
         self.x = init_mb([0, 0, 0, self.speed, 0, 0, 0], self.p)
         for _ in range(int(round(SETTLE_S / self.dt))):
@@ -204,7 +206,7 @@ class MultibodyVehicle:
     def steer(self) -> float:
         return self.x[S_DELTA]
 
-    def vertical_forces(self):
+    def vertical_forces(self) -> tuple[float, float, float, float]:
         return vertical_forces(self.x, self.p)
 
     def min_load_fraction(self) -> float:
@@ -242,7 +244,7 @@ class MultibodyPlant:
     zmp-plant --plant mb.  params: a CommonRoad parameter set (None: the
     Vanagon).  The steering passed to step() is a road-wheel angle target."""
 
-    def __init__(self, params=None, speed: float = 26.8, dt: float = 0.01,
+    def __init__(self, params: Any = None, speed: float = 26.8, dt: float = 0.01,
                  bank: float = 0.0, substep: float = 2e-3, rate_limit: bool = True):
         self.n_sub = max(1, int(round(dt / substep)))
         self.mb = MultibodyVehicle(params, speed=speed, dt=dt / self.n_sub,
@@ -262,7 +264,7 @@ class MultibodyPlant:
     def imu(self, steer: float | None = None) -> tuple[float, float, float]:
         return self.mb.imu()
 
-    def step(self, steer_rad: float) -> dict:
+    def step(self, steer_rad: float) -> dict[str, Any]:
         for _ in range(self.n_sub):
             self.mb.step(steer_rad)
         r, p, ay = self.mb.imu()

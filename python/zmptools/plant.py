@@ -30,7 +30,7 @@ import csv
 import sys
 import time
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 from . import cli
 from . import lib as z
@@ -40,6 +40,9 @@ from .dbc import Codec
 from .layout import LayoutError
 from .pacing import Pacer
 from .scenario import Scenario, add_scenario_args
+
+if TYPE_CHECKING:
+    from .mb import MultibodyPlant
 
 STATES = ("OK", "WARNING", "INTERVENING", "DEGRADED")
 INTERVENING = 2
@@ -65,33 +68,34 @@ COLUMNS = ("t_s", "driver_rad", "steer_rad", "yzmp_plant", "yzmp_now", "yzmp_pre
 
 @dataclass
 class Run:
-    rows: list = field(default_factory=list)
+    rows: list[dict[str, Any]] = field(default_factory=list)
     missing: int = 0            # IMU frames with no status before the timeout
     corrections: int = 0        # ZMP_CORRECTION frames received
-    diag: list = field(default_factory=list)
+    diag: list[dict[str, Any]] = field(default_factory=list)   # ZMP_DIAG signals
     timing: str = ""
     baseline_peak: float = float("nan")
     baseline_lift: float = -1.0
     corrections_applied: int = 0    # ZMP_CORRECTION frames the ECU accepted
-    rejected: dict = field(default_factory=dict)        # limit -> frames refused
-    auth_rejected: dict = field(default_factory=dict)   # message -> {reason: frames}
+    rejected: dict[str, int] = field(default_factory=dict)        # limit -> frames refused
+    # message -> {reason: frames}
+    auth_rejected: dict[str, dict[str, int]] = field(default_factory=dict)
     brake_requests: int = 0         # ZMP_BRAKE_REQUEST frames received
     brakes_applied: int = 0         # ticks the brake ECU applied a request
-    brake_rejected: dict = field(default_factory=dict)  # limit -> frames refused
+    brake_rejected: dict[str, int] = field(default_factory=dict)  # limit -> frames refused
     brake_peak_request: float = 0.0  # largest BrakeForce zmpd asked for, N
     brake_max_step: float = 0.0      # largest change between its requests (from 0), N
     _brake_last: float = 0.0
 
-    def col(self, name):
+    def col(self, name: str) -> list[Any]:
         return [r[name] for r in self.rows]
 
     def peak(self) -> float:
-        return max(abs(r["yzmp_plant"]) for r in self.rows)
+        return float(max(abs(r["yzmp_plant"]) for r in self.rows))
 
-    def first(self, pred) -> float:
+    def first(self, pred: Callable[[dict[str, Any]], bool]) -> float:
         for r in self.rows:
             if pred(r):
-                return r["t_s"]
+                return float(r["t_s"])
         return -1.0
 
     def trigger_time(self) -> float:
@@ -190,7 +194,7 @@ class SteeringEcu:
         self.rejected[why] = self.rejected.get(why, 0) + 1
         self.active = False
 
-    def correction(self, sig: dict, t: float) -> None:
+    def correction(self, sig: dict[str, Any], t: float) -> None:
         req = sig["SteerRequest"]
         if not sig["Active"]:
             self.active, self.since = False, None
@@ -242,7 +246,7 @@ class BrakeEcu:
         self.rejected[why] = self.rejected.get(why, 0) + 1
         self.active, self.force, self.side = False, 0.0, 0
 
-    def request(self, sig: dict, t: float) -> None:
+    def request(self, sig: dict[str, Any], t: float) -> None:
         if not sig["Active"]:
             self.active, self.force, self.side, self.since = False, 0.0, 0, None
             self.accepted += 1
@@ -264,7 +268,7 @@ class BrakeEcu:
         self.side = 1 if sig["Wheel"] == 1 else -1
         self.accepted += 1
 
-    def moment(self, v) -> tuple[float, float]:
+    def moment(self, v: z.Vehicle) -> tuple[float, float]:
         """(yaw moment N m, deceleration m/s^2) of the force on its wheel:
         a front wheel at +-T_r/2 pulled back turns the vehicle towards its
         side (counter-clockwise from above for the left), and slows it."""
@@ -286,7 +290,7 @@ def baseline(scn: Scenario) -> tuple[float, float]:
     return s.peak_now, s.t_lift
 
 
-def make_plant(scn: Scenario, kind: str = "linear"):
+def make_plant(scn: Scenario, kind: str = "linear") -> z.Plant | MultibodyPlant:
     """The vehicle on the other side of the bus: libzmp's linear model, or
     CommonRoad's multibody model (mb: a vehicle the library did not model;
     run zmpd with vehicles/vw-vanagon.ini, the roll model bridged from it)."""
@@ -332,9 +336,10 @@ class _Inputs:
     def path_error(self) -> float:
         if self.player is None or self.player.driver is None:
             return float("nan")
-        return self.player.driver.path_error(self.pose)
+        e: float = self.player.driver.path_error(self.pose)   # a driver.Driver, typed Any
+        return e
 
-    def stepped(self, x, speed: float) -> None:
+    def stepped(self, x: Sequence[float], speed: float) -> None:
         if self.player is not None and self.pose is not None:   # a script's driver
             self.pose = self.pose.advance(x, speed, self.scn.dt)
             self.player.observe(self.pose)
@@ -342,8 +347,10 @@ class _Inputs:
 
 def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = True,
         pace: float = 1.0, timeout: float = 1.0, link: Link | None = None,
-        between_ticks=None, on_tick=None, plant_kind: str = "linear",
-        limits: Limits | None = None, signer=None, verifier=None,
+        between_ticks: Callable[[int, Link], None] | None = None,
+        on_tick: Callable[[int, dict[str, Any]], None] | None = None, plant_kind: str = "linear",
+        limits: Limits | None = None, signer: secoc.Signer | None = None,
+        verifier: secoc.Verifier | None = None,
         brake_limits: BrakeLimits | None = None) -> Run:
     """Drive the plant through a scenario against zmpd on iface.
 
@@ -387,6 +394,9 @@ def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = Tr
             out.brakes_applied += braking
             speed = max(speed - lost, MIN_SPEED)
             if scripted or lost or mz or brk.applied:
+                # only the linear plant gets here: a script drives it alone,
+                # and the brake ECU of any other refuses every request
+                assert isinstance(plant, z.Plant)
                 plant.set_inputs(speed, bank, mz)
             applied = correction and ecu.active
             steer = ecu.request if applied else driver
@@ -461,7 +471,8 @@ def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = Tr
     return out
 
 
-def _take(out: Run, r, ecu: SteeringEcu, t: float, last_status):
+def _take(out: Run, r: Received, ecu: SteeringEcu, t: float,
+          last_status: Received | None) -> Received | None:
     if r.name == "ZMP_CORRECTION":
         out.corrections += 1
         ecu.correction(r.sig, t)

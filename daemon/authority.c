@@ -1,6 +1,7 @@
 /*
  * authority.c - [limits]: amplitude, rate and duration of an actuator request.
  */
+#include <math.h>
 #include "authority.h"
 
 void zmpd_limiter_start(zmpd_limiter *l, double t, double from)
@@ -14,6 +15,13 @@ void zmpd_limiter_start(zmpd_limiter *l, double t, double from)
 double zmpd_limiter_apply(zmpd_limiter *l, const zmpd_authority *a, double req, double t,
                           double period, int running, double from, int *first_cut)
 {
+    /* A request that is not a number is no request: it goes back as it
+     * came (the encoder refuses it, a release goes out), and the state is
+     * left as the last real one, whose rate the next request is held to. */
+    if (!isfinite(req)) {
+        *first_cut = 0;
+        return req;
+    }
     const double dt = running && t > l->last_t ? t - l->last_t : period;
     const double step = a->rate * dt;
     const double prev = running ? l->last : from;

@@ -26,7 +26,8 @@ void zmpd_limiter_start(zmpd_limiter *l, double t, double from);
 /* The request req at guard time t bounded in amplitude and rate: it moves
  * at most rate x the time since the last one (one period from `from`, the
  * actuator's value, when not running yet).  *first_cut is 1 the first time
- * a limit cuts this request (to count and log it once). */
+ * a limit cuts this request (to count and log it once).  A non-finite req
+ * is returned as it is and changes no state. */
 double zmpd_limiter_apply(zmpd_limiter *l, const zmpd_authority *a, double req, double t,
                           double period, int running, double from, int *first_cut);
 /* 1 when the request has run longer than its duration at guard time t. */

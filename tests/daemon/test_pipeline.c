@@ -886,6 +886,26 @@ static void test_brake_released_on_lost_input(void **state)
     }
 }
 
+/* A request that is not a number leaves the limiter as the last real one
+ * left it: the next request is still held to the rate from there. */
+static void test_limiter_nan_keeps_the_rate(void **state)
+{
+    (void)state;
+    const zmpd_authority a = { 0.1, 1.0, 2.0 }; /* 0.1 rad, 1 rad/s, 2 s */
+    zmpd_limiter l;
+    int first = -1;
+    zmpd_limiter_start(&l, 0.0, 0.0);
+    assert_true(fabs(zmpd_limiter_apply(&l, &a, 0.005, 0.01, 0.01, 1, 0.0, &first) - 0.005) <
+                1e-12);
+    assert_true(isnan(zmpd_limiter_apply(&l, &a, NAN, 0.02, 0.01, 1, 0.0, &first)));
+    assert_int_equal(first, 0);
+    /* 0.03 s after the last real request at 0.005: at most 0.005 + 0.03 */
+    assert_true(fabs(zmpd_limiter_apply(&l, &a, 0.1, 0.04, 0.01, 1, 0.0, &first) - 0.035) < 1e-12);
+    assert_int_equal(first, 1);
+    assert_true(isinf(zmpd_limiter_apply(&l, &a, INFINITY, 0.05, 0.01, 1, 0.0, &first)));
+    assert_true(fabs(zmpd_limiter_apply(&l, &a, -0.1, 0.05, 0.01, 1, 0.0, &first) - 0.025) < 1e-12);
+}
+
 #define T(f) cmocka_unit_test_setup_teardown(f, setup, teardown)
 
 int main(void)
@@ -913,6 +933,7 @@ int main(void)
         T(test_strategy_brake),
         T(test_brake_authority_limits),
         T(test_brake_released_on_lost_input),
+        cmocka_unit_test(test_limiter_nan_keeps_the_rate),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

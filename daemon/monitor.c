@@ -388,8 +388,11 @@ static void on_sample(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
      * before the take-over (as the paper holds inputs over the horizon). */
     if (m->guard.state != ZMP_GUARD_MPC)
         m->driver_held = steer;
-    const zmp_guard_input gin = { y_guard, zmp_guard_command(&m->guard, t, steer), m->driver_held,
-                                  xr, bank };
+    const zmp_guard_input gin = { .yp = y_guard,
+                                  .steer_now = zmp_guard_command(&m->guard, t, steer),
+                                  .driver = m->driver_held,
+                                  .xr = xr,
+                                  .bank = bank };
     int grc;
     if (mpc && blocked) {
         /* The MPC decides from the state, not from the preview: a blocked

@@ -147,6 +147,17 @@ static double brake_level(const zmp_guard *g, double t)
     }
 }
 
+int zmp_brake_force_cap(const zmp_vehicle *v, double *out)
+{
+    if (!v || !out)
+        return ZMP_E_INVAL;
+    const double cap = ZMP_BRAKE_MU * v->m * v->g * v->b / (2.0 * (v->a + v->b));
+    if (!(cap > 0.0) || !isfinite(cap))
+        return ZMP_E_INVAL;
+    *out = cap;
+    return ZMP_OK;
+}
+
 int zmp_guard_brake(const zmp_guard *g, const zmp_vehicle *v, double t, zmp_brake_request *out)
 {
     if (!g || !v || !out || !isfinite(t))
@@ -156,9 +167,9 @@ int zmp_guard_brake(const zmp_guard *g, const zmp_vehicle *v, double t, zmp_brak
     const double level = g->cfg.strategy == ZMP_STRATEGY_BRAKE ? brake_level(g, t) : 0.0;
     if (!(level > 0.0))
         return ZMP_OK;
-    const double cap = g->cfg.brake_force_max > 0.0
-                           ? g->cfg.brake_force_max
-                           : ZMP_BRAKE_MU * v->m * v->g * v->b / (2.0 * (v->a + v->b));
+    double cap = g->cfg.brake_force_max;
+    if (!(cap > 0.0) && zmp_brake_force_cap(v, &cap) != ZMP_OK)
+        return ZMP_E_INVAL;
     out->force = level * cap;
     out->side = g->side;
     out->mz = (double)g->side * out->force * 0.5 * v->t_r;

@@ -45,6 +45,10 @@ void zmp_mpc_config_default(zmp_mpc_config *c)
     c->max_rate = 720.0 / 17.0 * ZMP_PI / 180.0;
     c->period = 0.01;
     c->max_iter = 4000;
+    c->brake = 0;
+    c->rho_brake = ZMP_MPC_RHO_BRAKE;
+    c->brake_force_max = 0.0; /* a brake config needs the vehicle's */
+    c->brake_rate = 0.0;
 }
 
 static int config_ok(const zmp_mpc_config *c)
@@ -52,7 +56,10 @@ static int config_ok(const zmp_mpc_config *c)
     return c && c->dt > 0.0 && c->dt <= 1.0 && c->horizon >= 1 && c->horizon <= N &&
            c->y_max > 0.0 && c->y_max < 10.0 && c->rho >= 0.0 && c->rho < 1e6 &&
            c->max_angle > 0.0 && c->max_angle < 1.6 && c->max_rate > 0.0 && c->max_rate < 100.0 &&
-           c->period > 0.0 && c->period <= 1.0 && c->max_iter >= 1 && c->max_iter <= 1000000;
+           c->period > 0.0 && c->period <= 1.0 && c->max_iter >= 1 && c->max_iter <= 1000000 &&
+           (c->brake == 0 || c->brake == 1) && c->rho_brake > 0.0 && c->rho_brake < 1e6 &&
+           (!c->brake || (c->brake_force_max > 0.0 && c->brake_force_max < 1e6 &&
+                          c->brake_rate > 0.0 && c->brake_rate < 1e8));
 }
 
 /* P = 2 (I + rho D'D) over the steering, D the difference operator with
@@ -67,7 +74,7 @@ static void p_values(const zmp_mpc_config *c, OSQPFloat px[ZMP_MPC_GEN_PNNZ])
 
 int zmp_mpc_init(zmp_mpc *m, const zmp_mpc_config *c)
 {
-    if (!m || !config_ok(c))
+    if (!m || !config_ok(c) || c->brake) /* brake+steer: not built yet */
         return ZMP_E_INVAL;
     memset(m, 0, sizeof *m);
     m->slot = -1;
@@ -114,8 +121,8 @@ int zmp_mpc_set_model(zmp_mpc *m, double U, int nr,
                       double bd[ZMP_NR_MAX][ZMP_NU],     /* const 2-D parameters) */
                       const double row[ZMP_ROW_LEN], double h_bank_norm)
 {
-    if (!m || m->slot < 0 || !ad || !bd || !row || nr < 1 || nr > NR || !isfinite(U) ||
-        !isfinite(h_bank_norm))
+    if (!m || m->slot < 0 || m->cfg.brake || !ad || !bd || !row || nr < 1 || nr > NR ||
+        !isfinite(U) || !isfinite(h_bank_norm))
         return ZMP_E_INVAL;
     double s = h_bank_norm + row[NR + 1];
     for (int i = 0; i < nr; i++) {
@@ -321,6 +328,7 @@ int zmp_mpc_step(zmp_mpc *m, const double *xr, double bank, double delta_now, do
     out->y_driver = w_drv + c->y_max;
     out->iterations = 0;
     out->prim_res = out->dual_res = 0.0;
+    out->force = 0.0;
     if (w_drv <= 0.0 && (!overriding || fabs(delta_driver - delta_now) <= step0)) {
         out->delta = delta_driver;
         out->status = ZMP_MPC_DRIVER;
@@ -397,4 +405,36 @@ int zmp_mpc_plan(const zmp_mpc *m, double *plan, int n)
     for (int k = 0; k < n; k++)
         plan[k] = x[k] * RAD_PER_UNIT;
     return ZMP_OK;
+}
+
+int zmp_mpc_set_model_mz(zmp_mpc *m, double U, int nr, double ad[ZMP_NR_MAX][ZMP_NR_MAX],
+                         double bd[ZMP_NR_MAX][ZMP_NU], const double row[ZMP_ROW_LEN],
+                         double h_bank_norm, const double bd_mz[ZMP_NR_MAX], double row_mz,
+                         double arm)
+{
+    (void)m, (void)U, (void)nr, (void)ad, (void)bd, (void)row, (void)h_bank_norm, (void)bd_mz,
+        (void)row_mz, (void)arm;
+    return ZMP_E_INVAL; /* brake+steer: not built yet */
+}
+
+int zmp_mpc_set_speed_mz(zmp_mpc *m, const zmp_table *t, const zmp_table *tmz, double U,
+                         double speed_tol)
+{
+    (void)m, (void)t, (void)tmz, (void)U, (void)speed_tol;
+    return ZMP_E_INVAL; /* brake+steer: not built yet */
+}
+
+int zmp_mpc_step_brake(zmp_mpc *m, const double *xr, double bank, double delta_now,
+                       double delta_driver, double force_now, double cap, int overriding,
+                       zmp_mpc_result *out)
+{
+    (void)m, (void)xr, (void)bank, (void)delta_now, (void)delta_driver, (void)force_now, (void)cap,
+        (void)overriding, (void)out;
+    return ZMP_E_INVAL; /* brake+steer: not built yet */
+}
+
+int zmp_mpc_plan_brake(const zmp_mpc *m, double *plan, int n)
+{
+    (void)m, (void)plan, (void)n;
+    return ZMP_E_INVAL; /* brake+steer: not built yet */
 }

@@ -177,7 +177,7 @@ static int run(zmp_stepper *st, const source *src, long n, double dt, const doub
         }
         if (g.state != ZMP_GUARD_MPC)
             held = steer;
-        const zmp_guard_input gin = { yp, steer, hold_driver ? held : in.steer, xr, in.bank };
+        const zmp_guard_input gin = { yp, steer, hold_driver ? held : in.steer, xr, in.bank, 0.0 };
         zmp_guard_out go;
         if ((rc = zmp_guard_step_input(&g, t, &gin, &go)) != ZMP_OK)
             break;

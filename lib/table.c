@@ -34,6 +34,7 @@ void zmp_table_config_default(zmp_table_config *cfg)
     cfg->horizons.step = 0.01;
     cfg->horizons.n = 151;
     cfg->dt = 0.0;
+    cfg->yaw_moment = 0;
 }
 
 static int nr_of(zmp_model_kind k)
@@ -57,7 +58,23 @@ static int config_ok(const zmp_table_config *c)
            isfinite(c->speeds.start + c->speeds.step + c->horizons.start + c->horizons.step +
                     c->dt) &&
            (c->kind == ZMP_MODEL_ROLL || c->kind == ZMP_MODEL_ROLL_LAG ||
-            c->kind == ZMP_MODEL_RIGID);
+            c->kind == ZMP_MODEL_RIGID) &&
+           (c->yaw_moment == 0 || c->yaw_moment == 1);
+}
+
+/* The model a table is built from at speed U: the bank model, or with
+ * yaw_moment the same with M_z as its second input. */
+static int table_model(const zmp_vehicle *v, const zmp_table_config *c, double U, zmp_model *out)
+{
+    zmp_model m;
+    const int rc = zmp_model_build(v, c->kind, U, &m);
+    if (rc != ZMP_OK)
+        return rc;
+    if (!c->yaw_moment) {
+        *out = m;
+        return ZMP_OK;
+    }
+    return zmp_model_yaw_moment(v, &m, out);
 }
 
 size_t zmp_table_size(const zmp_table_config *cfg)
@@ -83,7 +100,7 @@ static int rows_at(const zmp_vehicle *v, const zmp_table_config *c, double U,
                    double *disc)
 {
     zmp_model m;
-    int rc = zmp_model_build(v, c->kind, U, &m);
+    int rc = table_model(v, c, U, &m);
     if (rc != ZMP_OK)
         return rc;
     const int n = m.nx, N = n + ZMP_NU;
@@ -157,7 +174,7 @@ int zmp_table_build_into(const zmp_vehicle *v, const zmp_table_config *cfg, void
     /* The reduction and the bank term do not depend on the speed. */
     zmp_model m0;
     zmp_reduced red;
-    int rc = zmp_model_build(v, cfg->kind, cfg->speeds.start, &m0);
+    int rc = table_model(v, cfg, cfg->speeds.start, &m0);
     if (rc == ZMP_OK)
         rc = zmp_model_reduce(&m0, NULL, NULL, &red);
     if (rc != ZMP_OK)

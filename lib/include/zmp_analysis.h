@@ -59,8 +59,9 @@ typedef enum zmp_strategy {
      * previewed yZMP, the force built up at the actuator's time constant to
      * its limit, held while |previewed| >= warn, released after. */
     ZMP_STRATEGY_BRAKE = 5,
-    /* The MPC with the brake force as a second decision variable.  Not built
-     * yet: zmp_guard_init refuses it with ZMP_E_INVAL. */
+    /* The MPC with the signed brake force of one front wheel as a second
+     * decision variable per step (docs/braking.md, "brake+steer"): steering
+     * and braking from one QP, through zmp_guard_step_input. */
     ZMP_STRATEGY_BRAKE_STEER = 6
 } zmp_strategy;
 
@@ -100,6 +101,9 @@ typedef enum zmp_guard_state {
 #ifndef ZMP_MPC_SLOTS
 #define ZMP_MPC_SLOTS 4 /* generated solvers: MPCs alive at once (threads) */
 #endif
+/* zmp_mpc_config_default's rho_brake: weight of (kN of brake force)^2
+ * against (deg of steering deviation)^2 (docs/braking.md: measured). */
+#define ZMP_MPC_RHO_BRAKE 1.0
 
 typedef struct zmp_mpc_config {
     double dt;        /* prediction step, s (0.02: N steps = 0.8 s) */
@@ -110,6 +114,23 @@ typedef struct zmp_mpc_config {
     double max_rate;  /* road-wheel rate, rad/s (0.74: NHTSA's 720 deg/s / 17) */
     double period;    /* s between solves (0.01, zmpd's IMU period) */
     int max_iter;     /* ADMM iterations per solve (4000) */
+    /* brake+steer (brake = 1): the signed brake force f of one front wheel
+     * is a second decision variable per step, f > 0 braking the wheel at
+     * y = +T_r/2 (side +1), f < 0 the one at -T_r/2, its yaw moment
+     * f T_r/2 (zmp_brake_request's convention).  The QP then adds
+     *   rho_brake sum_k f_k^2 (f in kN) to the cost, and
+     *   |f_k| <= cap, |f_0 - f_now| <= brake_rate period,
+     *   |f_k - f_{k-1}| <= brake_rate dt to the constraints;
+     * the speed is held over the horizon (re-seen at the next decision). */
+    int brake;              /* 0 (default): steering alone, strategy mpc */
+    double rho_brake;       /* weight of (force in kN)^2 against (steering
+                               deviation in deg)^2; the default is measured
+                               (docs/braking.md) */
+    double brake_force_max; /* N, > 0 when brake: the largest |f| (callers
+                               fill it, e.g. zmp_brake_force_cap); default 0 */
+    double brake_rate;      /* N/s, > 0 when brake: the actuator's build-up
+                               rate (rule: brake_force_max / brake_tau, the
+                               first-order pump's initial slope); default 0 */
 } zmp_mpc_config;
 
 typedef enum zmp_mpc_status {
@@ -127,6 +148,8 @@ typedef struct zmp_mpc_result {
     double y_driver;           /* largest |yZMP_k| with the driver's input held */
     double y_plan;             /* largest |yZMP_k| of the plan (the fallback's: held) */
     double prim_res, dual_res; /* OSQP's residuals of the KKT conditions (0: no QP) */
+    double force;              /* N, signed as zmp_mpc_config's f: the brake force
+                                  to command (0 without brake, and when DRIVER) */
 } zmp_mpc_result;
 
 typedef struct zmp_mpc {
@@ -139,10 +162,18 @@ typedef struct zmp_mpc {
     double gain[ZMP_MPC_N + 1]; /* yZMP_k per rad of steering held from x = 0 */
     long solves, infeasible, not_converged;
     long iterations; /* summed over solves */
+    /* brake = 1: the moment model's reduced ZOH column (per N m), its
+     * normalised current-yZMP weight (per N m), the arm T_r/2 (m) from
+     * force to moment, and yZMP_k per N of force held from x = 0 */
+    double bd_mz[ZMP_NR_MAX], e_mz, arm;
+    double gain_mz[ZMP_MPC_N + 1];
 } zmp_mpc;
 
+/* brake = 0, rho_brake = the measured default, brake_force_max = brake_rate
+ * = 0 (a brake config needs them filled). */
 ZMP_API void zmp_mpc_config_default(zmp_mpc_config *c);
-/* Claims one of the ZMP_MPC_SLOTS generated solvers (ZMP_E_BUSY when all
+/* Claims one of the ZMP_MPC_SLOTS generated solvers of its family (the
+ * steering one, or with cfg.brake the two-input one; ZMP_E_BUSY when all
  * are taken; threads may each hold one).  ZMP_E_INVAL for a bad config. */
 ZMP_API int zmp_mpc_init(zmp_mpc *m, const zmp_mpc_config *c);
 /* Gives the solver back; safe on a zeroed or released struct. */
@@ -150,26 +181,63 @@ ZMP_API void zmp_mpc_release(zmp_mpc *m);
 /* The model at speed U: reduced discrete model at cfg.dt, the normalised
  * current-yZMP row (ZMP_ROW_LEN, as zmp_table_row_at gives it) and the bank
  * term h_sr / (T_r/2).  Writes the solver's matrices and refactors (no
- * allocation); call again when the speed changes. */
+ * allocation); call again when the speed changes.  Steering-only configs:
+ * a brake config gives ZMP_E_INVAL (zmp_mpc_set_model_mz). */
 ZMP_API int zmp_mpc_set_model(zmp_mpc *m, double U, int nr,
                               double ad[ZMP_NR_MAX][ZMP_NR_MAX], /* read only (C11 has no */
                               double bd[ZMP_NR_MAX][ZMP_NU],     /* const 2-D parameters) */
                               const double row[ZMP_ROW_LEN], double h_bank_norm);
+/* brake = 1: the model as zmp_mpc_set_model plus the yaw-moment model's
+ * reduced ZOH column bd_mz (per N m), its normalised current-yZMP weight
+ * row_mz (per N m: c_acc * xdot responds at once) and the arm T_r/2 (m)
+ * from the signed force to its moment.  A steering-only config gives
+ * ZMP_E_INVAL. */
+ZMP_API int zmp_mpc_set_model_mz(zmp_mpc *m, double U, int nr,
+                                 double ad[ZMP_NR_MAX][ZMP_NR_MAX], /* read only */
+                                 double bd[ZMP_NR_MAX][ZMP_NU],     /* read only */
+                                 const double row[ZMP_ROW_LEN], double h_bank_norm,
+                                 const double bd_mz[ZMP_NR_MAX], double row_mz, double arm);
 /* The same built from a vehicle at speed U (model, exact ZOH at cfg.dt,
- * rows of Eq. 14): for simulations and tests, not the real-time path (it
- * takes a matrix exponential). */
+ * rows of Eq. 14; with cfg.brake the moment model too): for simulations
+ * and tests, not the real-time path (it takes a matrix exponential). */
 ZMP_API int zmp_mpc_set_vehicle(zmp_mpc *m, const zmp_vehicle *v, zmp_model_kind kind, double U);
 /* The same from a table with one horizon (0 s) and the discrete model at
  * cfg.dt; the solver is refactored only when U moved more than speed_tol
- * from the last model's speed.  ZMP_E_OUT_OF_TABLE beyond the grid. */
+ * from the last model's speed.  ZMP_E_OUT_OF_TABLE beyond the grid.
+ * Steering-only configs (brake: zmp_mpc_set_speed_mz). */
 ZMP_API int zmp_mpc_set_speed(zmp_mpc *m, const zmp_table *t, double U, double speed_tol);
+/* brake = 1, the real-time path: t the bank table as zmp_mpc_set_speed's,
+ * tmz the same grid, kind and dt built with zmp_table_config.yaw_moment = 1.
+ * No matrix exponential, no allocation. */
+ZMP_API int zmp_mpc_set_speed_mz(zmp_mpc *m, const zmp_table *t, const zmp_table *tmz, double U,
+                                 double speed_tol);
 /* One decision from the reduced state xr, the bank, the steering in effect
  * and the driver's.  overriding: the previous decision was not DRIVER (the
- * hand-back then respects the rate limit).  No allocation. */
+ * hand-back then respects the rate limit).  No allocation.  On a brake
+ * config it is zmp_mpc_step_brake with force_now = cap = 0. */
 ZMP_API int zmp_mpc_step(zmp_mpc *m, const double *xr, double bank, double delta_now,
                          double delta_driver, int overriding, zmp_mpc_result *out);
+/* One decision with the brake (brake = 1; a steering-only config gives
+ * ZMP_E_INVAL).  force_now: the signed force in effect (N); cap: the
+ * largest |f| allowed this decision, 0 <= cap <= cfg.brake_force_max (the
+ * guard lowers it to 0 after brake_duration, zmpd to its [limits]).  A cap
+ * below |force_now| ramps down at brake_rate: the bound on |f_k| is
+ * max(cap, |force_now| - brake_rate (period + k dt)).
+ * DRIVER (steering = the driver's, force 0) only when the driver's steering
+ * with no brake, held over the horizon, keeps the bound and the hand-back
+ * respects both rates (|delta_driver - delta_now| <= max_rate period when
+ * overriding, |force_now| <= brake_rate period).  Infeasible or not
+ * converged: full steering rate AND full brake build-up toward the sides
+ * that lower the worst predicted |yZMP|, within the angle and the cap.
+ * out->delta and out->force are clipped to the actuator's angle, rates and
+ * the cap (ADMM meets its bounds only to its tolerance). */
+ZMP_API int zmp_mpc_step_brake(zmp_mpc *m, const double *xr, double bank, double delta_now,
+                               double delta_driver, double force_now, double cap, int overriding,
+                               zmp_mpc_result *out);
 /* The last QP's whole plan, steering per step in rad (n <= ZMP_MPC_N). */
 ZMP_API int zmp_mpc_plan(const zmp_mpc *m, double *plan, int n);
+/* The last QP's brake plan, signed N per step (n <= ZMP_MPC_N; brake = 1). */
+ZMP_API int zmp_mpc_plan_brake(const zmp_mpc *m, double *plan, int n);
 
 typedef struct zmp_guard_config {
     zmp_strategy strategy;
@@ -198,6 +266,11 @@ typedef struct zmp_guard_config {
 /* A released request ends (exactly zero) after this many time constants:
  * e^-5, under 1 % of the force it released from. */
 #define ZMP_BRAKE_RELEASE_TAUS 5.0
+/* The brake force cap of a vehicle: ZMP_BRAKE_MU x the static load of one
+ * front wheel, m g b / (2 (a + b)) (8.1 kN for the GMC 2500): the one
+ * formula behind brake_force_max = 0.  ZMP_E_INVAL for NULL or a vehicle
+ * that gives no positive finite cap. */
+ZMP_API int zmp_brake_force_cap(const zmp_vehicle *v, double *out);
 
 typedef struct zmp_guard {
     zmp_guard_config cfg;
@@ -219,6 +292,10 @@ typedef struct zmp_guard {
     double brake_t_rel, brake_level_rel; /* release instant and level */
     int brake_blocked;                   /* duration spent: no re-application until
                                             |previewed| < warn */
+    /* STRATEGY_BRAKE_STEER: the MPC's last signed force (N), held between
+     * decisions, and when this override first braked (-1: not yet) */
+    double mpc_force;
+    double mpc_brake_t0;
 } zmp_guard;
 
 typedef struct zmp_guard_out {
@@ -238,10 +315,13 @@ typedef struct zmp_guard_input {
     double driver;    /* the driver's steering at t */
     const double *xr; /* reduced state estimate (nr values) */
     double bank;      /* terrain bank, rad */
+    double brake_now; /* N, signed as zmp_mpc_config's f: the brake force in
+                         effect at t (BRAKE_STEER; 0 for the others) */
 } zmp_guard_input;
 
 ZMP_API void zmp_guard_config_default(zmp_guard_config *c);
-/* ZMP_E_INVAL for a bad config, and for STRATEGY_BRAKE_STEER (not built). */
+/* ZMP_E_INVAL for a bad config (brake_force_max, brake_tau and
+ * brake_duration are checked for BRAKE and BRAKE_STEER alike). */
 ZMP_API int zmp_guard_init(zmp_guard *g, const zmp_guard_config *c);
 /* The steering the guard puts on the road wheels at time t, given what the
  * driver asks for: the driver's value in DRIVER, the correction otherwise.
@@ -276,18 +356,28 @@ typedef struct zmp_brake_request {
  * towards -y, r < 0) brakes the front wheel at +y (side +1, mz > 0), a
  * negative one the wheel at -y (side -1, mz < 0); mz then opposes the yaw
  * rate.  The signs of side and mz never disagree.
+ * STRATEGY_BRAKE_STEER: the attached MPC's last signed force f, held
+ * between its decisions (no shaping: the MPC plans within the actuator's
+ * rate): force = |f|, side = sign f, mz = f T_r/2, ax = |f|/m; zero while
+ * the guard is in DRIVER.
  * ZMP_E_INVAL for NULL arguments or a non-finite t. */
 ZMP_API int zmp_guard_brake(const zmp_guard *g, const zmp_vehicle *v, double t,
                             zmp_brake_request *out);
 
 /* Drop any correction and return to DRIVER (e.g. on degraded inputs). */
 ZMP_API void zmp_guard_reset(zmp_guard *g);
-/* STRATEGY_MPC: the MPC (initialised, its model set) the guard asks; the
- * caller keeps it alive and its model current. */
+/* STRATEGY_MPC with an MPC of cfg.brake = 0, STRATEGY_BRAKE_STEER with one
+ * of cfg.brake = 1 (ZMP_E_INVAL otherwise): the MPC (initialised, its model
+ * set) the guard asks; the caller keeps it alive and its model current. */
 ZMP_API int zmp_guard_attach_mpc(zmp_guard *g, zmp_mpc *m);
 /* zmp_guard_step with the whole sample: every strategy goes through it.
  * MPC decides every cfg.period of the attached MPC (and holds its steering
- * in between); the others are zmp_guard_step(t, in->yp, in->steer_now). */
+ * in between); the others are zmp_guard_step(t, in->yp, in->steer_now).
+ * BRAKE_STEER decides as MPC with zmp_mpc_step_brake from in->brake_now:
+ * state ZMP_GUARD_MPC while it overrides (steering, braking or both), cap
+ * = the MPC's brake_force_max until this override has braked for
+ * cfg.brake_duration, then 0 (the force ramps down at the MPC's
+ * brake_rate) until the override ends; out.infeasible as for MPC. */
 ZMP_API int zmp_guard_step_input(zmp_guard *g, double t, const zmp_guard_input *in,
                                  zmp_guard_out *out);
 

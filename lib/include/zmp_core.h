@@ -281,6 +281,13 @@ typedef struct zmp_table_config {
     zmp_grid speeds;   /* default 5:45:0.5 m/s */
     zmp_grid horizons; /* default 0:1.5:0.01 s */
     double dt;         /* sample period of the discrete model, s; 0 = none */
+    /* 1: the second input is the yaw moment M_z (N m) of differential
+     * braking, the model of zmp_model_yaw_moment, instead of the bank; the
+     * table's h_bank is then 0.  Its rows, disc and eval give the moment's
+     * part (input 1 = M_z), added to a bank table's by superposition (the
+     * steering's part is the bank table's).  0 (the default): as before,
+     * bit for bit.  docs/braking.md. */
+    int yaw_moment;
 } zmp_table_config;
 
 /* One horizon's preview row at one speed node: value and d/dU, over the

@@ -92,12 +92,13 @@ class GuardConfig(ctypes.Structure):
 
 class MpcConfig(ctypes.Structure):
     _fields_ = [("dt", _D), ("horizon", _I), ("y_max", _D), ("rho", _D),
-                ("max_angle", _D), ("max_rate", _D), ("period", _D), ("max_iter", _I)]
+                ("max_angle", _D), ("max_rate", _D), ("period", _D), ("max_iter", _I),
+                ("brake", _I), ("rho_brake", _D), ("brake_force_max", _D), ("brake_rate", _D)]
 
 
 class MpcResult(ctypes.Structure):
     _fields_ = [("delta", _D), ("status", _I), ("iterations", _I), ("y_driver", _D),
-                ("y_plan", _D), ("prim_res", _D), ("dual_res", _D)]
+                ("y_plan", _D), ("prim_res", _D), ("dual_res", _D), ("force", _D)]
 
 
 class Guard(ctypes.Structure):
@@ -106,7 +107,7 @@ class Guard(ctypes.Structure):
                 ("t_trigger", _D), ("mpc", ctypes.c_void_p), ("mpc_delta", _D),
                 ("t_solve", _D), ("mpc_last", MpcResult), ("brake_start", _D),
                 ("brake_level0", _D), ("brake_t_rel", _D), ("brake_level_rel", _D),
-                ("brake_blocked", _I)]
+                ("brake_blocked", _I), ("mpc_force", _D), ("mpc_brake_t0", _D)]
 
 
 class BrakeRequest(ctypes.Structure):
@@ -120,7 +121,16 @@ class GuardOut(ctypes.Structure):
 
 class GuardInput(ctypes.Structure):
     _fields_ = [("yp", _D), ("steer_now", _D), ("driver", _D), ("xr", ctypes.POINTER(_D)),
-                ("bank", _D)]
+                ("bank", _D), ("brake_now", _D)]
+
+
+class Grid(ctypes.Structure):
+    _fields_ = [("start", _D), ("step", _D), ("n", _I)]
+
+
+class TableConfig(ctypes.Structure):
+    _fields_ = [("kind", _I), ("speeds", Grid), ("horizons", Grid), ("dt", _D),
+                ("yaw_moment", _I)]
 
 
 class Scenario(ctypes.Structure):
@@ -242,6 +252,7 @@ def lib() -> ctypes.CDLL:
         "zmp_guard_step": (_I, [P(Guard), _D, _D, _D, P(GuardOut)]),
         "zmp_guard_reset": (None, [P(Guard)]),
         "zmp_guard_brake": (_I, [P(Guard), P(Vehicle), _D, P(BrakeRequest)]),
+        "zmp_brake_force_cap": (_I, [P(Vehicle), P(_D)]),
         "zmp_guard_step_input": (_I, [P(Guard), _D, P(GuardInput), P(GuardOut)]),
         "zmp_guard_attach_mpc": (_I, [P(Guard), ctypes.c_void_p]),
         "zmp_mpc_config_default": (None, [P(MpcConfig)]),
@@ -434,7 +445,7 @@ class GuardLogic:
 
     def brake(self, v: Vehicle, t: float) -> BrakeRequest:
         """zmp_guard_brake: the brake request in effect at t (zero unless
-        the strategy is brake)."""
+        the strategy is brake or brake+steer)."""
         r = BrakeRequest()
         _check(lib().zmp_guard_brake(ctypes.byref(self.g), ctypes.byref(v), t, ctypes.byref(r)),
                "zmp_guard_brake")
@@ -469,14 +480,23 @@ class GuardLogic:
             self.mpc = None
 
     def step_input(self, t: float, yzmp_preview: float, steer_now: float, driver: float,
-                   xr: Sequence[float], bank: float) -> GuardOut:
-        """zmp_guard_step_input: every strategy, the MPC with the state."""
+                   xr: Sequence[float], bank: float, brake_now: float = 0.0) -> GuardOut:
+        """zmp_guard_step_input: every strategy, the MPC with the state;
+        brake_now the signed brake force in effect (N, brake+steer)."""
         out = GuardOut()
         xa = (_D * NR_MAX)(*xr)
-        gin = GuardInput(yzmp_preview, steer_now, driver, xa, bank)
+        gin = GuardInput(yzmp_preview, steer_now, driver, xa, bank, brake_now)
         _check(lib().zmp_guard_step_input(ctypes.byref(self.g), t, ctypes.byref(gin),
                                           ctypes.byref(out)), "zmp_guard_step_input")
         return out
+
+
+def brake_force_cap(v: Vehicle) -> float:
+    """zmp_brake_force_cap: ZMP_BRAKE_MU x the static load of one front
+    wheel, N (the default brake force limit)."""
+    out = _D()
+    _check(lib().zmp_brake_force_cap(ctypes.byref(v), ctypes.byref(out)), "zmp_brake_force_cap")
+    return float(out.value)
 
 
 def mpc_config(**kw: float) -> MpcConfig:

@@ -19,6 +19,7 @@ STRUCTS = {
     "zmp_mpc_result": z.MpcResult, "zmp_input": z.Input,
     "zmp_series_config": z.SeriesConfig, "zmp_search_config": z.SearchConfig,
     "zmp_search_result": z.SearchResult, "zmp_brake_request": z.BrakeRequest,
+    "zmp_guard_input": z.GuardInput, "zmp_table_config": z.TableConfig, "zmp_grid": z.Grid,
 }
 # offsetof checks of the fields most likely to drift
 OFFSETS = [("zmp_model", "half_track"), ("zmp_model", "speed"),
@@ -26,7 +27,9 @@ OFFSETS = [("zmp_model", "half_track"), ("zmp_model", "speed"),
            ("zmp_guard", "t_trigger"),
            ("zmp_sim_sample", "x"), ("zmp_vehicle", "sigma_r"), ("zmp_error", "message"),
            ("zmp_guard", "from"), ("zmp_guard", "brake_blocked"),
-           ("zmp_guard_config", "brake_duration")]   # a Python keyword: the binding spells it from_
+           ("zmp_guard_config", "brake_duration"), ("zmp_guard", "mpc_brake_t0"),
+           ("zmp_mpc_config", "brake_rate"), ("zmp_mpc_result", "force"),
+           ("zmp_guard_input", "brake_now"), ("zmp_table_config", "yaw_moment")]   # a Python keyword: the binding spells it from_
 
 
 @pytest.fixture(scope="module")

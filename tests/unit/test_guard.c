@@ -330,6 +330,15 @@ START_TEST(brake_reapplied_continuously_and_default_cap)
     zmp_guard_out o;
     zmp_guard_step(&g, 0.0, 1.2, 0.0, &o);
     ck_assert_double_eq_tol(brake_at(&g, &v, 3.0).force, cap, 1e-6 * cap);
+    /* the one formula, public for brake+steer's callers: 8.1 kN here */
+    double pub;
+    ck_assert_int_eq(zmp_brake_force_cap(&v, &pub), ZMP_OK);
+    ck_assert_double_eq(pub, cap);
+    ck_assert(pub > 8.0e3 && pub < 8.2e3);
+    zmp_vehicle bad = v;
+    bad.m = NAN;
+    ck_assert_int_eq(zmp_brake_force_cap(&bad, &pub), ZMP_E_INVAL);
+    ck_assert_int_eq(zmp_brake_force_cap(NULL, &pub), ZMP_E_INVAL);
     zmp_guard_step(&g, 0.3, 0.2, 0.0, &o); /* release from ~92 % */
     const double before = brake_at(&g, &v, 0.35).force;
     zmp_guard_step(&g, 0.35, 1.2, 0.0, &o); /* the same wheel again: from there */

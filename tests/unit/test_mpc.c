@@ -172,7 +172,7 @@ START_TEST(slots_and_bad_arguments)
     ck_assert_int_eq(zmp_guard_init(&g, &gc), ZMP_OK);
     zmp_guard_out o;
     ck_assert_int_eq(zmp_guard_step(&g, 0, 0.5, 0, &o), ZMP_E_INVAL);
-    const zmp_guard_input in = { 0.5, 0, 0, x, 0 };
+    const zmp_guard_input in = { 0.5, 0, 0, x, 0, 0 };
     ck_assert_int_eq(zmp_guard_step_input(&g, 0, &in, &o), ZMP_E_INVAL);
 }
 END_TEST
@@ -235,7 +235,7 @@ START_TEST(no_allocation_per_decision)
         /* speed moving: the solver is refactored on the way */
         errors += zmp_mpc_set_speed(&m, &t, 20.0 + 0.1 * i, 0.05) != ZMP_OK;
         const double steer = zmp_guard_command(&g, i * 0.01, in[5]);
-        const zmp_guard_input gin = { 1.2, steer, in[5], in, zmp_mpc_ref_bank };
+        const zmp_guard_input gin = { 1.2, steer, in[5], in, zmp_mpc_ref_bank, 0.0 };
         zmp_guard_out o;
         errors += zmp_guard_step_input(&g, i * 0.01, &gin, &o) != ZMP_OK;
         solved += g.mpc_last.iterations > 0;

@@ -170,6 +170,62 @@ START_TEST(caller_memory_and_lag_table)
 }
 END_TEST
 
+START_TEST(yaw_moment_table)
+{
+    /* yaw_moment = 1: the rows and the discrete model of the moment model
+     * (zmp_model_yaw_moment), h_bank 0; its steering part is the bank
+     * table's, and the flag's default leaves a table as it was */
+    const zmp_vehicle v = gmc();
+    zmp_table_config cfg;
+    zmp_table_config_default(&cfg);
+    ck_assert_int_eq(cfg.yaw_moment, 0);
+    cfg.speeds.start = 20.0;
+    cfg.speeds.n = 5;
+    cfg.speeds.step = 1.0;
+    cfg.horizons.n = 5;
+    cfg.horizons.step = 0.1;
+    cfg.dt = 0.02;
+    zmp_table tb, tm;
+    ck_assert_int_eq(zmp_table_build(&v, &cfg, &tb), ZMP_OK);
+    cfg.yaw_moment = 1;
+    ck_assert_int_eq(zmp_table_build(&v, &cfg, &tm), ZMP_OK);
+    ck_assert_double_eq(tm.h_bank, 0.0);
+    ck_assert(tb.h_bank > 0.0);
+    ck_assert_uint_eq(tm.bytes, tb.bytes);
+    zmp_model m, mm;
+    zmp_model_build(&v, ZMP_MODEL_ROLL, 22.0, &m);
+    zmp_model_yaw_moment(&v, &m, &mm);
+    zmp_speed_pos pos;
+    ck_assert_int_eq(zmp_table_locate(&tm, 22.0, &pos), ZMP_OK);
+    const double xr[4] = { 0.4, -0.1, 0.05, 0.03 }, u[2] = { -0.1, 5e3 };
+    const double x[6] = { 0, xr[0], xr[1], xr[2], xr[3], 0 };
+    for (int h = 0; h < 5; h++) {
+        zmp_rows r;
+        zmp_preview_rows(&mm, 0.1 * h, ZMP_BP_EXACT, &r);
+        double y;
+        ck_assert_int_eq(zmp_table_eval(&tm, 22.0, h, xr, u, &y), ZMP_OK);
+        ck_assert_double_eq_tol(y, zmp_rows_eval(&r, x, u) / m.half_track, 1e-9);
+        double rb[ZMP_ROW_LEN], rm[ZMP_ROW_LEN];
+        zmp_table_row_at(&tb, &pos, h, rb);
+        zmp_table_row_at(&tm, &pos, h, rm);
+        for (int i = 0; i <= ZMP_NR_MAX; i++) /* the states' and the steering's */
+            ck_assert_double_eq(rm[i], rb[i]);
+        ck_assert_double_eq_tol(rm[ZMP_NR_MAX + 1], r.ku[1] / m.half_track,
+                                1e-12 * fabs(r.ku[1] / m.half_track));
+    }
+    double ad[ZMP_NR_MAX][ZMP_NR_MAX], bd[ZMP_NR_MAX][ZMP_NU], Ad[8][8], Bd[8][2];
+    ck_assert_int_eq(zmp_table_disc_at(&tm, &pos, ad, bd), ZMP_OK);
+    zmp_discretize(&mm, 0.02, Ad, Bd);
+    const int idx[4] = { ZMP_X_V, ZMP_X_R, ZMP_X_PHIDOT, ZMP_X_PHI };
+    for (int i = 0; i < 4; i++)
+        ck_assert_double_eq_tol(bd[i][1], Bd[idx[i]][1], 1e-9 * fabs(Bd[idx[i]][1]) + 1e-15);
+    cfg.yaw_moment = 2;
+    ck_assert_uint_eq(zmp_table_size(&cfg), 0);
+    zmp_table_free(&tb);
+    zmp_table_free(&tm);
+}
+END_TEST
+
 START_TEST(bad_config)
 {
     const zmp_vehicle v = gmc();
@@ -193,6 +249,7 @@ int main(void)
     tcase_add_test(c, exact_at_nodes);
     tcase_add_test(c, interpolation_error_bound);
     tcase_add_test(c, caller_memory_and_lag_table);
+    tcase_add_test(c, yaw_moment_table);
     tcase_add_test(c, bad_config);
     suite_add_tcase(s, c);
     return run_suite(s);

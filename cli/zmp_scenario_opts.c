@@ -64,15 +64,25 @@ int cli_scen_build(const char *cmd, const cli_scen_opts *o, double speed, zmp_sc
     return 0;
 }
 
+int cli_alt_strategy(zmp_strategy s)
+{
+    return s == ZMP_STRATEGY_MPC || s == ZMP_STRATEGY_BRAKE || s == ZMP_STRATEGY_BRAKE_STEER;
+}
+
+int cli_brakes(zmp_strategy s)
+{
+    return s == ZMP_STRATEGY_BRAKE || s == ZMP_STRATEGY_BRAKE_STEER;
+}
+
 /* Returns 1 if handled, 0 if not a strategy option, 2 on error. */
 int cli_mpc_opt(const char *cmd, int o, zmp_strategy *alt, zmp_mpc_config *mc, zmp_guard_config *gc)
 {
     switch (o) {
     case OPT_STRATEGY:
-        if (zmp_strategy_parse(optarg, alt) != ZMP_OK ||
-            (*alt != ZMP_STRATEGY_MPC && *alt != ZMP_STRATEGY_BRAKE))
-            return cli_usage_error(cmd, "--strategy is mpc or brake (the maneuver sets the "
-                                        "others; brake+steer is not built)");
+        if (zmp_strategy_parse(optarg, alt) != ZMP_OK || !cli_alt_strategy(*alt))
+            return cli_usage_error(cmd, "--strategy is mpc, brake or brake+steer (the maneuver "
+                                        "sets the others)");
+        mc->brake = *alt == ZMP_STRATEGY_BRAKE_STEER;
         return 1;
     case OPT_YMAX:
         if (cli_number(cmd, "--y-max", optarg, &mc->y_max))
@@ -84,6 +94,12 @@ int cli_mpc_opt(const char *cmd, int o, zmp_strategy *alt, zmp_mpc_config *mc, z
         if (cli_number(cmd, "--mpc-rho", optarg, &mc->rho))
             return 2;
         return mc->rho >= 0.0 && mc->rho < 1e6 ? 1 : cli_usage_error(cmd, "--mpc-rho must be >= 0");
+    case OPT_RHO_BRAKE:
+        if (cli_number(cmd, "--rho-brake", optarg, &mc->rho_brake))
+            return 2;
+        return mc->rho_brake >= 0.0 && mc->rho_brake < 1e6
+                   ? 1
+                   : cli_usage_error(cmd, "--rho-brake is 0 to 1e6");
     case OPT_BRAKE_FORCE:
         if (cli_number(cmd, "--brake-force", optarg, &gc->brake_force_max))
             return 2;
@@ -106,15 +122,20 @@ int cli_mpc_opt(const char *cmd, int o, zmp_strategy *alt, zmp_mpc_config *mc, z
     return 0;
 }
 
-int cli_brake_check(const char *cmd, zmp_strategy alt, const zmp_guard_config *gc)
+int cli_brake_check(const char *cmd, zmp_strategy alt, const zmp_mpc_config *mc,
+                    const zmp_guard_config *gc)
 {
     zmp_guard_config d;
     zmp_guard_config_default(&d);
-    if (alt != ZMP_STRATEGY_BRAKE &&
+    zmp_mpc_config md;
+    zmp_mpc_config_default(&md);
+    if (alt != ZMP_STRATEGY_BRAKE && alt != ZMP_STRATEGY_BRAKE_STEER &&
         (gc->brake_force_max != d.brake_force_max || gc->brake_tau != d.brake_tau ||
          gc->brake_duration != d.brake_duration))
         return cli_usage_error(cmd, "--brake-force, --brake-tau and --brake-duration need "
-                                    "--strategy brake");
+                                    "--strategy brake or brake+steer");
+    if (alt != ZMP_STRATEGY_BRAKE_STEER && mc->rho_brake != md.rho_brake)
+        return cli_usage_error(cmd, "--rho-brake needs --strategy brake+steer");
     return 0;
 }
 

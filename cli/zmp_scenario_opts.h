@@ -39,7 +39,8 @@ enum {
     OPT_MPCDRIVER,
     OPT_BRAKE_FORCE,
     OPT_BRAKE_TAU,
-    OPT_BRAKE_DURATION
+    OPT_BRAKE_DURATION,
+    OPT_RHO_BRAKE
 };
 
 /* Options common to all three. */
@@ -91,28 +92,43 @@ int cli_scen_build(const char *cmd, const cli_scen_opts *o, double speed, zmp_sc
         { "y-max", required_argument, 0, OPT_YMAX }, { "mpc-rho", required_argument, 0, OPT_RHO }, \
         { "brake-force", required_argument, 0, OPT_BRAKE_FORCE },                                  \
         { "brake-tau", required_argument, 0, OPT_BRAKE_TAU },                                      \
+        { "brake-duration", required_argument, 0, OPT_BRAKE_DURATION },                            \
     {                                                                                              \
-        "brake-duration", required_argument, 0, OPT_BRAKE_DURATION                                 \
+        "rho-brake", required_argument, 0, OPT_RHO_BRAKE                                           \
     }
 
 #define MPC_HELP                                                                                   \
     "  --strategy S       mpc: the least intrusive correction (a QP over the horizon,\n"           \
     "                     docs/mpc.md); brake: differential braking of the outer\n"                \
-    "                     front wheel (docs/braking.md); instead of the maneuver's\n"              \
-    "                     correction\n"                                                            \
-    "  --y-max Y          MPC: bound on |normalised yZMP| (default 0.9)\n"                         \
-    "  --mpc-rho R        MPC: weight of the steering rate (default 1)\n"                          \
-    "  --brake-force N    brake: force limit on the braked wheel, N (default 0: the\n"             \
-    "                     vehicle's 0.9 x static front wheel load)\n"                              \
-    "  --brake-tau S      brake: the actuator's build-up time constant (default 0.12)\n"           \
-    "  --brake-duration S brake: longest continuous request (default 3)\n"
+    "                     front wheel (docs/braking.md); brake+steer: the MPC with\n"              \
+    "                     the brake force of one front wheel as a second decision\n"               \
+    "                     variable; instead of the maneuver's correction\n"                        \
+    "  --y-max Y          MPC, brake+steer: bound on |normalised yZMP| (default 0.9)\n"            \
+    "  --mpc-rho R        MPC, brake+steer: weight of the steering rate (default 1)\n"             \
+    "  --rho-brake W      brake+steer: weight of (brake force in kN)^2 against\n"                  \
+    "                     (steering deviation in deg)^2 (default: the library's)\n"                \
+    "  --brake-force N    brake, brake+steer: force limit on the braked wheel, N\n"                \
+    "                     (default 0: the vehicle's 0.9 x static front wheel load)\n"              \
+    "  --brake-tau S      brake: the actuator's build-up time constant (default 0.12);\n"          \
+    "                     brake+steer: the force limit is reached at most in S (the\n"             \
+    "                     rate limit force / S)\n"                                                 \
+    "  --brake-duration S brake, brake+steer: longest braking of one intervention\n"               \
+    "                     (default 3)\n"
 
+/* 1 for the strategies --strategy names instead of the maneuver's
+ * correction: mpc, brake, brake+steer. */
+int cli_alt_strategy(zmp_strategy s);
+/* 1 for the strategies that brake: brake, brake+steer. */
+int cli_brakes(zmp_strategy s);
 /* Returns 1 if handled, 0 if not a strategy option, 2 on error.  --strategy
- * sets *alt to MPC or BRAKE; the brake options go into gc's brake fields. */
+ * sets *alt to MPC, BRAKE or BRAKE_STEER (mc->brake then 1); the brake
+ * options go into gc's brake fields. */
 int cli_mpc_opt(const char *cmd, int o, zmp_strategy *alt, zmp_mpc_config *mc,
                 zmp_guard_config *gc);
-/* 2 with a message if brake options were given without --strategy brake. */
-int cli_brake_check(const char *cmd, zmp_strategy alt, const zmp_guard_config *gc);
+/* 2 with a message if brake options were given without a braking strategy,
+ * or --rho-brake without brake+steer. */
+int cli_brake_check(const char *cmd, zmp_strategy alt, const zmp_mpc_config *mc,
+                    const zmp_guard_config *gc);
 /* The MPC's horizon in steps for a preview (or horizon) of T seconds. */
 int cli_mpc_horizon(const char *cmd, double T, zmp_mpc_config *mc);
 

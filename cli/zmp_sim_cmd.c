@@ -14,32 +14,35 @@
 
 static void sim_help(FILE *f)
 {
-    fprintf(f,
-            "usage: zmp sim --vehicle FILE --maneuver none|1|2|fishhook|sine-dwell\n"
-            "               [--amplitude DEG] [--frequency HZ] [--preview S] [--no-correction]\n"
-            "               [--correction-duration S] [--every N] [--format csv|summary] [...]\n"
-            "       zmp sim --vehicle FILE --input SERIES.csv [--strategy S] [--preview S]\n"
-            "               [--correction-duration S] [--counter-amplitude DEG] [--latch 0|1]\n"
-            "               [--format csv|summary|min-preview|peaks] [--max-preview S]\n"
-            "\n"
-            "Simulate one manoeuvre on the linear model (exact zero-order hold) with the\n"
-            "guard in the loop.  Maneuver 1 and 2: the driver's evasive input of Eq. (26)\n"
-            "with correction #1 (Eq. 27) or #2 (Eq. 28); fishhook and sine-dwell: the NHTSA\n"
-            "and FMVSS 126 inputs with correction #1; none: no steering at all.\n"
-            "CSV columns: t_s,steer_rad,yzmp_now,yzmp_preview,state (yZMP normalised by\n"
-            "T_r/2; state DRIVER, RETURNING, COUNTERING or HOLD).  A summary goes to stderr.\n"
-            "\n"
-            "  --amplitude DEG    road-wheel amplitude A (default -8.5: toward the slope)\n"
-            "  --frequency HZ     steering frequency f (default 0.55; sine-dwell 0.7)\n"
-            "  --preview S        preview horizon T (default 0.33)\n"
-            "  --no-correction    driver only (the paper's Fig. 6b)\n"
-            "  --no-second-correction  maneuver 2 without Eq. (28b) (the paper's Fig. 12b)\n"
-            "  --correction-duration S  length of each correction (default 1/(2f))\n"
-            "  --every N          print every Nth sample (default 1)\n" MPC_HELP
-            "                     (its horizon is --preview, in steps of 0.02 s)\n"
-            "  --mpc-driver live|held  MPC: its target is the driver's live steering (default),\n"
-            "                     or held at its value before each take-over, as zmpd holds it\n"
-            "\n");
+    fprintf(f, "usage: zmp sim --vehicle FILE --maneuver none|1|2|fishhook|sine-dwell\n"
+               "               [--amplitude DEG] [--frequency HZ] [--preview S] [--no-correction]\n"
+               "               [--correction-duration S] [--every N] [--format csv|summary] [...]\n"
+               "       zmp sim --vehicle FILE --input SERIES.csv [--strategy S] [--preview S]\n"
+               "               [--correction-duration S] [--counter-amplitude DEG] [--latch 0|1]\n"
+               "               [--format csv|summary|min-preview|peaks] [--max-preview S]\n"
+               "\n"
+               "Simulate one manoeuvre on the linear model (exact zero-order hold) with the\n"
+               "guard in the loop.  Maneuver 1 and 2: the driver's evasive input of Eq. (26)\n"
+               "with correction #1 (Eq. 27) or #2 (Eq. 28); fishhook and sine-dwell: the NHTSA\n"
+               "and FMVSS 126 inputs with correction #1; none: no steering at all.\n"
+               "CSV columns: t_s,steer_rad,yzmp_now,yzmp_preview,state (yZMP normalised by\n"
+               "T_r/2; state DRIVER, RETURNING, COUNTERING or HOLD; MPC, BRAKING...); with\n"
+               "brake and brake+steer also speed_mps,brake_force_n,brake_side (the force's\n"
+               "magnitude; side +1 the front wheel at +y of the model, the left one on zmp's\n"
+               "bus, -1 the other, 0 none).  A summary goes to stderr.\n"
+               "\n"
+               "  --amplitude DEG    road-wheel amplitude A (default -8.5: toward the slope)\n"
+               "  --frequency HZ     steering frequency f (default 0.55; sine-dwell 0.7)\n"
+               "  --preview S        preview horizon T (default 0.33)\n"
+               "  --no-correction    driver only (the paper's Fig. 6b)\n"
+               "  --no-second-correction  maneuver 2 without Eq. (28b) (the paper's Fig. 12b)\n"
+               "  --correction-duration S  length of each correction (default 1/(2f))\n"
+               "  --every N          print every Nth sample (default 1)\n" MPC_HELP
+               "                     (its horizon is --preview, in steps of 0.02 s)\n"
+               "  --mpc-driver live|held  MPC, brake+steer: its target is the driver's live\n"
+               "                     steering (default), or held at its value before each\n"
+               "                     take-over, as zmpd holds it\n"
+               "\n");
     /* Two strings: C11 promises 4095 characters to a literal. */
     fprintf(
         f,
@@ -66,6 +69,8 @@ static void sim_help(FILE *f)
         "  zmp sim --vehicle vehicles/gmc2500-1989.ini --maneuver 1 --amplitude -8.5 \\\n"
         "          --frequency 0.55 --preview 0.33 > fig6a.csv\n"
         "  zmp sim --vehicle vehicles/gmc2500-1989.ini --maneuver 1 --no-correction > fig6b.csv\n"
+        "  zmp sim --vehicle vehicles/gmc2500-1989.ini --maneuver 1 --strategy brake+steer \\\n"
+        "          --preview 0.2 --dt 0.01 --format summary\n"
         "  zmp-script scenarios/braking-lane-change.toml -o brake.csv\n"
         "  zmp sim --vehicle vehicles/gmc2500-1989.ini --input brake.csv --preview 0.4 \\\n"
         "          --latch 0 --correction-duration 0.5 --format summary\n"
@@ -77,7 +82,7 @@ typedef struct sim_out {
     FILE *f;
     int every;
     long k;
-    int brake; /* strategy brake: the speed and the brake force too */
+    int brake; /* strategies brake and brake+steer: the speed and the brake too */
 } sim_out;
 
 static int sim_sink(void *ctx, const zmp_sim_sample *s)
@@ -88,7 +93,7 @@ static int sim_sink(void *ctx, const zmp_sim_sample *s)
     fprintf(o->f, "%.6f,%.9g,%.9g,%.9g,%s", s->t, s->steer, s->yzmp_now, s->yzmp_preview,
             cli_guard_state_name(s->state));
     if (o->brake)
-        fprintf(o->f, ",%.9g,%.9g", s->speed, s->brake_force);
+        fprintf(o->f, ",%.9g,%.9g,%d", s->speed, s->brake_force, s->brake_side);
     fprintf(o->f, "\n");
     return 0;
 }
@@ -97,11 +102,12 @@ static void sim_header(const sim_out *o)
 {
     if (o->f)
         fprintf(o->f, "t_s,steer_rad,yzmp_now,yzmp_preview,state%s\n",
-                o->brake ? ",speed_mps,brake_force_n" : "");
+                o->brake ? ",speed_mps,brake_force_n,brake_side" : "");
 }
 
 /* The library's one table of names; with --input only the steering
- * strategies that need no state (mpc is an option of its own). */
+ * strategies that need no state (mpc, brake and brake+steer are the
+ * alternative strategies of cli_mpc_opt). */
 static int parse_strategy(const char *s, zmp_strategy *out)
 {
     zmp_strategy st;
@@ -125,10 +131,10 @@ static void sim_summary_print(FILE *sf, const zmp_sim_summary *s, zmp_strategy s
         fprintf(sf, "no wheel lift\n");
     fprintf(sf, "steering against the driver's: RMS %.4f deg, peak %.4f deg, %.3f s overridden",
             s->dev_rms / CLI_DEG, s->dev_peak / CLI_DEG, s->t_override);
-    if (strategy == ZMP_STRATEGY_MPC)
+    if (strategy == ZMP_STRATEGY_MPC || strategy == ZMP_STRATEGY_BRAKE_STEER)
         fprintf(sf, "; MPC: %d QPs, %d fallbacks, at most %d iterations", s->mpc_solves,
                 s->mpc_fallbacks, s->mpc_iter_max);
-    if (strategy == ZMP_STRATEGY_BRAKE)
+    if (strategy == ZMP_STRATEGY_BRAKE || strategy == ZMP_STRATEGY_BRAKE_STEER)
         fprintf(sf, "; braking %.3f s, peak force %.0f N, speed lost %.3f m/s", s->t_brake,
                 s->brake_peak, s->speed_lost);
     fprintf(sf, "\n");
@@ -177,9 +183,11 @@ static int series_search(const zmp_vehicle *v, const zmp_series_config *c, const
     return 0;
 }
 
+/* alt: MPC (mc), BRAKE (brake's actuator) or BRAKE_STEER (both), NONE for
+ * io's strategy */
 static int sim_series(const cli_scen_opts *so, const series_opts *io, double preview, double corr,
-                      double dt_opt, series_format fmt, int every, const zmp_mpc_config *mc,
-                      const zmp_guard_config *brake)
+                      double dt_opt, series_format fmt, int every, zmp_strategy alt,
+                      const zmp_mpc_config *mc, const zmp_guard_config *brake)
 {
     zmp_series_config c;
     zmp_series_config_default(&c);
@@ -191,15 +199,17 @@ static int sim_series(const cli_scen_opts *so, const series_opts *io, double pre
     if (corr > 0.0)
         c.guard.duration = corr;
     c.guard.latch = io->latch;
-    if (mc && io->strategy != ZMP_STRATEGY_NONE) {
-        c.guard.strategy = ZMP_STRATEGY_MPC;
-        c.mpc = mc;
-    } else if (brake && io->strategy != ZMP_STRATEGY_NONE) {
-        c.guard.strategy = ZMP_STRATEGY_BRAKE;
-        c.guard.warn = brake->warn / brake->threshold * c.guard.threshold; /* its hysteresis */
-        c.guard.brake_force_max = brake->brake_force_max;
-        c.guard.brake_tau = brake->brake_tau;
-        c.guard.brake_duration = brake->brake_duration;
+    if (alt != ZMP_STRATEGY_NONE && io->strategy != ZMP_STRATEGY_NONE) {
+        c.guard.strategy = alt;
+        if (alt != ZMP_STRATEGY_BRAKE)
+            c.mpc = mc;
+        if (alt == ZMP_STRATEGY_BRAKE) /* its hysteresis */
+            c.guard.warn = brake->warn / brake->threshold * c.guard.threshold;
+        if (alt != ZMP_STRATEGY_MPC) {
+            c.guard.brake_force_max = brake->brake_force_max;
+            c.guard.brake_tau = brake->brake_tau;
+            c.guard.brake_duration = brake->brake_duration;
+        }
     }
     zmp_vehicle v;
     if (cli_vehicle("sim", so->vehicle, &v))
@@ -221,7 +231,7 @@ static int sim_series(const cli_scen_opts *so, const series_opts *io, double pre
         return rc;
     }
     const int csv = fmt == FMT_CSV;
-    sim_out out = { csv ? stdout : NULL, every, 0, c.guard.strategy == ZMP_STRATEGY_BRAKE };
+    sim_out out = { csv ? stdout : NULL, every, 0, cli_brakes(c.guard.strategy) };
     sim_header(&out);
     zmp_sim_summary s;
     const int rc = zmp_simulate_series(&v, &c, in, n, sim_sink, &out, &s);
@@ -258,7 +268,7 @@ int cmd_sim(int argc, char **argv)
     const char *man = NULL, *format = "csv";
     double amp = NAN, freq = NAN, preview = 0.33, corr = 0.0;
     int nocorr = 0, nosecond = 0, every = 1, hold_driver = 0, o, r;
-    zmp_strategy alt = ZMP_STRATEGY_NONE; /* --strategy mpc or brake */
+    zmp_strategy alt = ZMP_STRATEGY_NONE; /* --strategy mpc, brake or brake+steer */
     zmp_mpc_config mc;
     zmp_mpc_config_default(&mc);
     zmp_guard_config bc; /* the brake actuator */
@@ -281,16 +291,19 @@ int cmd_sim(int argc, char **argv)
                 return cli_usage_error("sim", "--mpc-driver is live or held");
             hold_driver = !strcmp(optarg, "held");
             break;
-        case OPT_STRATEGY:
-            if (!strcmp(optarg, "mpc") || !strcmp(optarg, "brake")) {
-                alt = !strcmp(optarg, "mpc") ? ZMP_STRATEGY_MPC : ZMP_STRATEGY_BRAKE;
+        case OPT_STRATEGY: {
+            zmp_strategy st;
+            if (zmp_strategy_parse(optarg, &st) == ZMP_OK && cli_alt_strategy(st)) {
+                if (cli_mpc_opt("sim", o, &alt, &mc, &bc) == 2)
+                    return 2;
                 break;
             }
             series_opt = 1;
             if (parse_strategy(optarg, &io.strategy))
-                return cli_usage_error("sim", "--strategy is mpc or brake, or with --input none, "
-                                              "return, counter or counter-only");
+                return cli_usage_error("sim", "--strategy is mpc, brake or brake+steer, or with "
+                                              "--input none, return, counter or counter-only");
             break;
+        }
         case OPT_COUNTER_AMP:
             series_opt = 1;
             if (cli_number("sim", "--counter-amplitude", optarg, &io.counter_amp_deg))
@@ -331,8 +344,9 @@ int cmd_sim(int argc, char **argv)
         default: return cli_usage_error("sim", "bad option");
         }
     }
-    const int use_mpc = alt == ZMP_STRATEGY_MPC, use_brake = alt == ZMP_STRATEGY_BRAKE;
-    if (cli_brake_check("sim", alt, &bc))
+    /* brake+steer is the MPC and the brake actuator at once */
+    const int use_mpc = alt == ZMP_STRATEGY_MPC || alt == ZMP_STRATEGY_BRAKE_STEER;
+    if (cli_brake_check("sim", alt, &mc, &bc))
         return 2;
     if (io.path) {
         if (man || manoeuvre_opt)
@@ -353,15 +367,15 @@ int cmd_sim(int argc, char **argv)
         if (use_mpc && fmt >= FMT_MIN_PREVIEW)
             return cli_usage_error("sim",
                                    "--format %s searches the preview of corrections "
-                                   "#1 and #2; the MPC's horizon: zmp sweep --strategy mpc",
-                                   format);
+                                   "#1 and #2; the MPC's horizon: zmp sweep --strategy %s",
+                                   format, zmp_strategy_name(alt));
         zmp_scenario lattice_check; /* --max-preview's range, as sweep and peaks */
         if (cli_scen_build("sim", &so, 1.0, &lattice_check))
             return 2;
         if (use_mpc && cli_mpc_horizon("sim", preview, &mc))
             return 2;
         return sim_series(&so, &io, preview, corr, dt_given ? so.dt : 0.0, (series_format)fmt,
-                          every, use_mpc ? &mc : NULL, use_brake ? &bc : NULL);
+                          every, alt, &mc, &bc);
     }
     if (series_opt)
         return cli_usage_error("sim", "--strategy, --counter-amplitude, --latch and "
@@ -411,14 +425,13 @@ int cmd_sim(int argc, char **argv)
     if (use_mpc && !nocorr) {
         if (cli_mpc_horizon("sim", preview, &mc))
             return 2;
-        c.strategy = ZMP_STRATEGY_MPC;
         c.mpc = &mc;
         c.mpc_hold_driver = hold_driver;
     } else if (hold_driver) {
-        return cli_usage_error("sim", "--mpc-driver needs --strategy mpc");
+        return cli_usage_error("sim", "--mpc-driver needs --strategy mpc or brake+steer");
     }
-    if (use_brake && !nocorr) {
-        c.strategy = ZMP_STRATEGY_BRAKE;
+    if (alt != ZMP_STRATEGY_NONE && !nocorr) {
+        c.strategy = alt;
         c.brake_force_max = bc.brake_force_max;
         c.brake_tau = bc.brake_tau;
         c.brake_duration = bc.brake_duration;
@@ -429,7 +442,7 @@ int cmd_sim(int argc, char **argv)
     zmp_vehicle v;
     if (cli_vehicle("sim", so.vehicle, &v))
         return 1;
-    sim_out out = { csv ? stdout : NULL, every, 0, c.strategy == ZMP_STRATEGY_BRAKE };
+    sim_out out = { csv ? stdout : NULL, every, 0, cli_brakes(c.strategy) };
     sim_header(&out);
     zmp_sim_summary s;
     int rc = zmp_simulate(&v, &c, sim_sink, &out, &s);

@@ -45,32 +45,42 @@ static void sweep_help(FILE *f)
            "  --jobs N           threads, 1..256 (default: every core)\n"
            "  --method M         linear: the paper's scan (default); bisect: same lattice\n"
            "                     (maneuvers 1 and 2; the standard tests always scan)\n"
-           "  --max-preview S    largest preview tried (default 1.5)\n" MPC_HELP
-           "                     the cell's value is then the fewest MPC horizon steps\n"
-           "                     (0.02 s each, up to 0.8 s) that keep the peak below 0.98,\n"
-           "                     in s; the maneuver column reads e.g. 1:mpc.  With\n"
-           "                     --strategy brake the cell's value is the smallest preview\n"
-           "                     for braking (a linear scan of full simulations at the\n"
-           "                     falling speed), the maneuver column reads 1:brake and a\n"
-           "                     last column speed_lost_mps gives U0 - U(t_end) at it\n" COMMON_HELP
-           "\n"
-           "examples:\n"
-           "  zmp sweep --vehicle vehicles/gmc2500-1989.ini --maneuver 1 --amplitude -8.5 \\\n"
-           "            --frequency 0.55\n"
-           "  zmp sweep --vehicle vehicles/gmc2500-1989.ini --maneuver 1 \\\n"
-           "            --amplitude -24:-2:1 --frequency 0.15:1.2:0.025 > fig8.csv\n"
-           "  # the preview a truck needs to pass the fishhook at 50 mph\n"
-           "  zmp sweep --vehicle vehicles/gmc2500-1989.ini --maneuver fishhook --speed 22.35 \\\n"
-           "            --amplitude=-12:-2:1\n");
+           "  --max-preview S    largest preview tried (default 1.5)\n");
+    /* Two strings: C11 promises 4095 characters to a literal. */
+    fprintf(f, MPC_HELP
+            "                     the cell's value is then the fewest MPC horizon steps\n"
+            "                     (0.02 s each, up to 0.8 s) that keep the peak below 0.98,\n"
+            "                     in s; the maneuver column reads e.g. 1:mpc.  With\n"
+            "                     --strategy brake the cell's value is the smallest preview\n"
+            "                     for braking (a linear scan of full simulations at the\n"
+            "                     falling speed), the maneuver column reads 1:brake and a\n"
+            "                     last column speed_lost_mps gives U0 - U(t_end) at it.\n"
+            "                     With --strategy brake+steer the value is the fewest\n"
+            "                     horizon steps as for mpc (the maneuver column 1:brake+steer)\n"
+            "                     and the run at that horizon adds speed_lost_mps,\n"
+            "                     brake_peak_n (the largest force on either wheel) and\n"
+            "                     t_brake_s (the time braking)\n" COMMON_HELP "\n"
+            "examples:\n"
+            "  zmp sweep --vehicle vehicles/gmc2500-1989.ini --maneuver 1 --amplitude -8.5 \\\n"
+            "            --frequency 0.55\n"
+            "  zmp sweep --vehicle vehicles/gmc2500-1989.ini --maneuver 1 \\\n"
+            "            --amplitude -24:-2:1 --frequency 0.15:1.2:0.025 > fig8.csv\n"
+            "  # the preview a truck needs to pass the fishhook at 50 mph\n"
+            "  zmp sweep --vehicle vehicles/gmc2500-1989.ini --maneuver fishhook --speed 22.35 \\\n"
+            "            --amplitude=-12:-2:1\n"
+            "  # the MPC's horizon with and without the brake, on a slice of the paper's grid\n"
+            "  zmp sweep --vehicle vehicles/gmc2500-1989.ini --maneuver 1 --amplitude=-12:-4:4 \\\n"
+            "            --frequency 0.35:0.75:0.2 --dt 0.01 --strategy brake+steer\n");
 }
 
 typedef struct sweep_job {
     const zmp_vehicle *v;
     const cli_scen_opts *so;
     zmp_search_config sc;
-    const zmp_mpc_config *mpc;     /* --strategy mpc: the MPC horizon search */
-    const zmp_guard_config *brake; /* --strategy brake: its actuator */
-    double *lost;                  /* brake: speed lost at the minimum preview */
+    const zmp_mpc_config *mpc;     /* --strategy mpc, brake+steer: the MPC horizon search */
+    const zmp_guard_config *brake; /* --strategy brake, brake+steer: its actuator */
+    zmp_strategy strategy;         /* MPC, BRAKE, BRAKE_STEER or NONE (the maneuver's) */
+    zmp_sim_summary *at;           /* brake, brake+steer: the run at the minimum */
     const cli_list *amps, *freqs, *speeds;
     zmp_search_result *res;
     int *err;
@@ -101,7 +111,7 @@ static void *sweep_worker(void *arg)
             rc = zmp_search_init(ctx, j->v, &s, &j->sc);
             speed_ready = rc == ZMP_OK ? si : -1;
         }
-        if (rc == ZMP_OK && j->mpc) {
+        if (rc == ZMP_OK && j->strategy == ZMP_STRATEGY_MPC) {
             zmp_profile p;
             zmp_profile_default(&p, j->sc.profile);
             p.amplitude = j->amps->v[ai] * CLI_DEG;
@@ -119,9 +129,13 @@ static void *sweep_worker(void *arg)
             c.brake_force_max = j->brake->brake_force_max;
             c.brake_tau = j->brake->brake_tau;
             c.brake_duration = j->brake->brake_duration;
-            zmp_sim_summary at;
-            rc = zmp_search_brake_cell(j->v, &c, &j->sc, &j->res[i], &at);
-            j->lost[i] = at.speed_lost;
+            if (j->strategy == ZMP_STRATEGY_BRAKE_STEER) {
+                c.strategy = ZMP_STRATEGY_BRAKE_STEER;
+                c.mpc = j->mpc;
+                rc = zmp_search_horizon_cell(j->v, &c, j->sc.accept, &j->res[i], &j->at[i]);
+            } else {
+                rc = zmp_search_brake_cell(j->v, &c, &j->sc, &j->res[i], &j->at[i]);
+            }
         } else if (rc == ZMP_OK) {
             rc = zmp_search_cell(ctx, j->amps->v[ai] * CLI_DEG, j->freqs->v[fi], &j->res[i]);
         }
@@ -143,13 +157,14 @@ static double now_s(void)
 static int sweep_write(const sweep_job *j, const char *man, double bank_deg, int json)
 {
     int failed = 0;
-    const char *tag = j->mpc ? ":mpc" : j->brake ? ":brake" : "";
+    const int bs = j->strategy == ZMP_STRATEGY_BRAKE_STEER;
+    const char *tag = j->strategy == ZMP_STRATEGY_NONE ? "" : zmp_strategy_name(j->strategy);
     if (json)
         printf("[\n");
     else
         printf("maneuver,speed_mps,bank_deg,amplitude_deg,frequency_hz,min_preview_s,status,"
-               "peak_uncorrected,peak_at_min_preview%s\n",
-               j->brake ? ",speed_lost_mps" : "");
+               "peak_uncorrected,peak_at_min_preview%s%s\n",
+               j->brake ? ",speed_lost_mps" : "", bs ? ",brake_peak_n,t_brake_s" : "");
     for (long i = 0; i < j->total; i++) {
         const long per_speed = (long)j->amps->n * j->freqs->n;
         const double U = j->speeds->v[i / per_speed];
@@ -163,9 +178,9 @@ static int sweep_write(const sweep_job *j, const char *man, double bank_deg, int
         const zmp_search_result *res = &j->res[i];
         const int found = res->status == ZMP_SEARCH_FOUND;
         if (json) {
-            printf("  {\"maneuver\": \"%s%s\", \"speed_mps\": %.10g, \"bank_deg\": %.10g, "
+            printf("  {\"maneuver\": \"%s%s%s\", \"speed_mps\": %.10g, \"bank_deg\": %.10g, "
                    "\"amplitude_deg\": %.10g, \"frequency_hz\": %.10g, ",
-                   man, tag, U, bank_deg, A, F);
+                   man, *tag ? ":" : "", tag, U, bank_deg, A, F);
             if (found)
                 printf("\"min_preview_s\": %.2f, ", res->min_preview);
             else
@@ -177,20 +192,29 @@ static int sweep_write(const sweep_job *j, const char *man, double bank_deg, int
             else
                 printf("\"peak_at_min_preview\": null");
             if (j->brake && found)
-                printf(", \"speed_lost_mps\": %.6f", j->lost[i]);
+                printf(", \"speed_lost_mps\": %.6f", j->at[i].speed_lost);
             else if (j->brake)
                 printf(", \"speed_lost_mps\": null");
+            if (bs && found)
+                printf(", \"brake_peak_n\": %.3f, \"t_brake_s\": %.3f", j->at[i].brake_peak,
+                       j->at[i].t_brake);
+            else if (bs)
+                printf(", \"brake_peak_n\": null, \"t_brake_s\": null");
             printf("}");
             printf("%s\n", i + 1 < j->total ? "," : "");
         } else {
-            printf("%s%s,%.10g,%.10g,%.10g,%.10g,", man, tag, U, bank_deg, A, F);
+            printf("%s%s%s,%.10g,%.10g,%.10g,%.10g,", man, *tag ? ":" : "", tag, U, bank_deg, A, F);
             if (found)
                 printf("%.2f", res->min_preview);
             printf(",%s,%.6f,", cli_search_status_name(res->status), res->peak_uncorrected);
             if (found)
                 printf("%.6f", res->peak_at_min_preview);
             if (j->brake)
-                printf(found ? ",%.6f" : ",", j->lost[i]);
+                printf(found ? ",%.6f" : ",", j->at[i].speed_lost);
+            if (bs && found)
+                printf(",%.3f,%.3f", j->at[i].brake_peak, j->at[i].t_brake);
+            else if (bs)
+                printf(",,");
             printf("\n");
         }
     }
@@ -216,7 +240,7 @@ int cmd_sweep(int argc, char **argv)
     const char *man = NULL, *format = "csv", *amp_s = NULL, *freq_s = NULL, *speed_s = NULL;
     const long cores = sysconf(_SC_NPROCESSORS_ONLN);
     int jobs = cores < 1 ? 1 : cores > SWEEP_MAX_JOBS ? SWEEP_MAX_JOBS : (int)cores;
-    zmp_strategy alt = ZMP_STRATEGY_NONE; /* --strategy mpc or brake */
+    zmp_strategy alt = ZMP_STRATEGY_NONE; /* --strategy mpc, brake or brake+steer */
     int o, r;
     zmp_search_config sc;
     zmp_search_config_default(&sc);
@@ -262,9 +286,9 @@ int cmd_sweep(int argc, char **argv)
         default: return cli_usage_error("sweep", "bad option");
         }
     }
-    if (cli_search_maneuver("sweep", man, &sc) || cli_brake_check("sweep", alt, &bc))
+    if (cli_search_maneuver("sweep", man, &sc) || cli_brake_check("sweep", alt, &mc, &bc))
         return 2;
-    const int use_mpc = alt == ZMP_STRATEGY_MPC;
+    const int use_mpc = alt == ZMP_STRATEGY_MPC || alt == ZMP_STRATEGY_BRAKE_STEER;
     if (!freq_s)
         freq_s = cli_default_frequency(&sc);
     if (!amp_s || !freq_s)
@@ -303,18 +327,19 @@ int cmd_sweep(int argc, char **argv)
     j.so = &so;
     j.sc = sc;
     j.mpc = use_mpc ? &mc : NULL;
-    j.brake = alt == ZMP_STRATEGY_BRAKE ? &bc : NULL;
+    j.brake = cli_brakes(alt) ? &bc : NULL;
+    j.strategy = alt;
     j.amps = &amps;
     j.freqs = &freqs;
     j.speeds = &speeds;
     j.total = (long)amps.n * freqs.n * speeds.n;
     j.res = calloc((size_t)j.total, sizeof *j.res);
     j.err = calloc((size_t)j.total, sizeof *j.err);
-    j.lost = calloc((size_t)j.total, sizeof *j.lost);
-    if (!j.res || !j.err || !j.lost) {
+    j.at = calloc((size_t)j.total, sizeof *j.at);
+    if (!j.res || !j.err || !j.at) {
         free(j.res);
         free(j.err);
-        free(j.lost);
+        free(j.at);
         return cli_error("sweep", "out of memory");
     }
     atomic_init(&j.next, 0);
@@ -351,6 +376,6 @@ int cmd_sweep(int argc, char **argv)
             started ? started : 1, j.total / wall);
     free(j.res);
     free(j.err);
-    free(j.lost);
+    free(j.at);
     return failed;
 }

@@ -387,6 +387,18 @@ static int scan_simulations(const zmp_vehicle *v, zmp_sim_config *c, zmp_strateg
     return ZMP_OK;
 }
 
+int zmp_search_horizon_cell(const zmp_vehicle *v, const zmp_sim_config *base, double accept,
+                            zmp_search_result *out, zmp_sim_summary *at_min)
+{
+    if (!v || !base || !base->mpc || !out || !(accept > 0.0) ||
+        (base->strategy != ZMP_STRATEGY_MPC && base->strategy != ZMP_STRATEGY_BRAKE_STEER))
+        return ZMP_E_INVAL;
+    zmp_sim_config c = *base;
+    zmp_mpc_config mc = *base->mpc;
+    c.mpc = &mc;
+    return scan_simulations(v, &c, base->strategy, &mc, 1, ZMP_MPC_N, mc.dt, accept, out, at_min);
+}
+
 int zmp_search_mpc_cell(const zmp_vehicle *v, const zmp_scenario *s, const zmp_profile *driver,
                         const zmp_mpc_config *base, double accept, zmp_search_result *out)
 {
@@ -396,9 +408,9 @@ int zmp_search_mpc_cell(const zmp_vehicle *v, const zmp_scenario *s, const zmp_p
     zmp_sim_config_default(&c);
     c.scn = *s;
     c.driver = *driver;
-    zmp_mpc_config mc = *base;
-    c.mpc = &mc;
-    return scan_simulations(v, &c, ZMP_STRATEGY_MPC, &mc, 1, ZMP_MPC_N, mc.dt, accept, out, NULL);
+    c.strategy = base->brake ? ZMP_STRATEGY_BRAKE_STEER : ZMP_STRATEGY_MPC;
+    c.mpc = base;
+    return zmp_search_horizon_cell(v, &c, accept, out, NULL);
 }
 
 int zmp_search_brake_cell(const zmp_vehicle *v, const zmp_sim_config *base,

@@ -41,8 +41,9 @@ int zmp_search_series(const zmp_vehicle *v, const zmp_series_config *c, const zm
                       const zmp_search_config *sc, zmp_search_result *out)
 {
     if (!v || !c || !in || !sc || !out || c->guard.strategy == ZMP_STRATEGY_NONE ||
-        c->guard.strategy == ZMP_STRATEGY_MPC || !(sc->accept > 0.0) || !isfinite(sc->accept) ||
-        !(sc->preview_step > 0.0) || !(sc->preview_max >= 0.0) || !isfinite(sc->preview_max))
+        c->guard.strategy == ZMP_STRATEGY_MPC || c->guard.strategy == ZMP_STRATEGY_BRAKE_STEER ||
+        !(sc->accept > 0.0) || !isfinite(sc->accept) || !(sc->preview_step > 0.0) ||
+        !(sc->preview_max >= 0.0) || !isfinite(sc->preview_max))
         return ZMP_E_INVAL;
     const double npd = sc->preview_max / sc->preview_step;
     if (!(npd < ZMP_SIM_MAX_PREVIEWS))

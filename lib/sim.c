@@ -77,9 +77,22 @@ static zmp_input input_at(const source *src, long k, double t)
     return u;
 }
 
-/* The MPC of a run (strategy mpc): its solver and its model, which follows
- * the speed as zmpd's does (refactored past MPC_SPEED_TOL; a simulation may
- * build its model from the vehicle, zmpd interpolates a table). */
+/* What a strategy adds to the run: the MPC's decisions (mpc and
+ * brake+steer) and the brake's yaw moment and deceleration (brake and
+ * brake+steer, docs/braking.md).  brake+steer is the union of the two. */
+static int decides_by_mpc(zmp_strategy s)
+{
+    return s == ZMP_STRATEGY_MPC || s == ZMP_STRATEGY_BRAKE_STEER;
+}
+
+static int brakes(zmp_strategy s)
+{
+    return s == ZMP_STRATEGY_BRAKE || s == ZMP_STRATEGY_BRAKE_STEER;
+}
+
+/* The MPC of a run: its solver and its model, which follows the speed as
+ * zmpd's does (refactored past MPC_SPEED_TOL; a simulation may build its
+ * model from the vehicle, zmpd interpolates a table). */
 #define MPC_SPEED_TOL 0.05
 typedef struct sim_mpc {
     zmp_mpc mpc;
@@ -87,6 +100,27 @@ typedef struct sim_mpc {
     zmp_model_kind kind;
     int idx[ZMP_NR_MAX], nr;
 } sim_mpc;
+
+/* brake+steer: the brake is a decision variable, its actuator the guard's
+ * where the MPC's config leaves it 0: the force limit (gc's, else the
+ * vehicle's cap) and the rate that reaches it in one time constant. */
+static int brake_steer_config(const zmp_vehicle *v, const zmp_guard_config *gc, zmp_mpc_config *mc)
+{
+    mc->brake = 1;
+    if (mc->brake_force_max == 0.0) {
+        int rc = ZMP_OK;
+        if (gc->brake_force_max > 0.0)
+            mc->brake_force_max = gc->brake_force_max;
+        else if ((rc = zmp_brake_force_cap(v, &mc->brake_force_max)) != ZMP_OK)
+            return rc;
+    }
+    if (mc->brake_rate == 0.0) {
+        if (!(gc->brake_tau > 0.0))
+            return ZMP_E_INVAL;
+        mc->brake_rate = mc->brake_force_max / gc->brake_tau;
+    }
+    return ZMP_OK;
+}
 
 static int mpc_open(sim_mpc *sm, const zmp_vehicle *v, zmp_model_kind kind,
                     const zmp_mpc_config *cfg, double preview, double U0, zmp_guard *g)
@@ -102,6 +136,8 @@ static int mpc_open(sim_mpc *sm, const zmp_vehicle *v, zmp_model_kind kind,
     sm->v = v;
     sm->kind = kind;
     int rc = zmp_model_reduced_index(kind, sm->idx, &sm->nr);
+    if (rc == ZMP_OK && g->cfg.strategy == ZMP_STRATEGY_BRAKE_STEER)
+        rc = brake_steer_config(v, &g->cfg, &mc);
     if (rc != ZMP_OK || (rc = zmp_mpc_init(&sm->mpc, &mc)) != ZMP_OK)
         return rc;
     if ((rc = zmp_mpc_set_vehicle(&sm->mpc, v, kind, U0)) != ZMP_OK ||
@@ -120,8 +156,8 @@ static int mpc_follow(sim_mpc *sm, double U)
 }
 
 /* The run shared by both entry points: n samples at dt, the guard gc in the
- * loop, the model at each sample's speed; strategy mpc with mcfg (NULL: the
- * defaults, horizon = the stepper's preview). */
+ * loop, the model at each sample's speed; strategies mpc and brake+steer
+ * with mcfg (NULL: the defaults, horizon = the stepper's preview). */
 static int run(zmp_stepper *st, const source *src, long n, double dt, const double x0[ZMP_NX_MAX],
                const zmp_guard_config *gc, const zmp_mpc_config *mcfg, int hold_driver,
                zmp_sim_sink sink, void *ctx, zmp_sim_summary *out)
@@ -132,12 +168,12 @@ static int run(zmp_stepper *st, const source *src, long n, double dt, const doub
         return rc;
     /* Braking: the yaw moment through the moment model's columns, the
      * deceleration through the speed (docs/braking.md) */
-    const int braking = gc->strategy == ZMP_STRATEGY_BRAKE;
+    const int braking = brakes(gc->strategy);
     if (braking && (rc = zmp_stepper_add_yaw_moment(st)) != ZMP_OK)
         return rc;
     double lost = 0.0;
     sim_mpc smpc, *sm = NULL;
-    if (gc->strategy == ZMP_STRATEGY_MPC) {
+    if (decides_by_mpc(gc->strategy)) {
         sm = &smpc;
         if ((rc = mpc_open(sm, &st->vehicle, st->kind, mcfg, st->preview,
                            input_at(src, 0, 0.0).speed, &g)) != ZMP_OK)
@@ -177,7 +213,13 @@ static int run(zmp_stepper *st, const source *src, long n, double dt, const doub
         }
         if (g.state != ZMP_GUARD_MPC)
             held = steer;
-        const zmp_guard_input gin = { yp, steer, hold_driver ? held : in.steer, xr, in.bank, 0.0 };
+        /* brake+steer plans from the signed force in effect (side +1: f > 0) */
+        const zmp_guard_input gin = { .yp = yp,
+                                      .steer_now = steer,
+                                      .driver = hold_driver ? held : in.steer,
+                                      .xr = xr,
+                                      .bank = in.bank,
+                                      .brake_now = (double)br.side * br.force };
         zmp_guard_out go;
         if ((rc = zmp_guard_step_input(&g, t, &gin, &go)) != ZMP_OK)
             break;
@@ -205,7 +247,8 @@ static int run(zmp_stepper *st, const source *src, long n, double dt, const doub
         if (br.force > 0.0)
             s.t_brake += dt;
         if (sink) {
-            const zmp_sim_sample smp = { t, steer, yn, yp, go.state, go.active, x, U, br.force };
+            const zmp_sim_sample smp = { t,         steer, yn, yp,       go.state,
+                                         go.active, x,     U,  br.force, br.side };
             stop = sink(ctx, &smp);
         }
         if (braking)

@@ -53,11 +53,21 @@ CSV (or text); messages and summaries go to standard error.
 	brakes the outer front wheel instead, as roll
 	stability control does (its yaw moment and deceleration as inputs of
 	the model, the speed falling; see _docs/braking.md_); the CSV gains
-	speed_mps and brake_force_n, the summary the time braking, the peak
-	force and the speed lost. Force 0 (the default) is the vehicle's cap,
-	0.9 x its static front wheel load; tau 0.12 s; duration 3 s.
+	speed_mps, brake_force_n and brake_side (+1 the front wheel at +y of
+	the model, the left one on zmp's bus), the summary the time braking,
+	the peak force and the speed lost. Force 0 (the default) is the
+	vehicle's cap, 0.9 x its static front wheel load; tau 0.12 s; duration
+	3 s.
+	*--strategy brake+steer* [*--rho-brake* _W_] with the MPC's and the brake's
+	options runs the MPC with the signed brake force of one front wheel as
+	a second decision variable (weight _W_ per kN squared against the
+	steering's deviation per degree squared): the steering, the yaw moment
+	and the falling speed together; its force limit is *--brake-force*,
+	its rate that limit over *--brake-tau*, its braking per intervention
+	at most *--brake-duration*. CSV and summary as *brake*'s, and the
+	MPC's counts.
 
-*sim* *--vehicle* _FILE_ *--input* _SERIES.csv_ [*--strategy* none|return|counter|counter-only|mpc|brake] [*--latch* 0|1] [*--format* csv|summary|min-preview|peaks] [*--max-preview* _S_] ...
+*sim* *--vehicle* _FILE_ *--input* _SERIES.csv_ [*--strategy* none|return|counter|counter-only|mpc|brake|brake+steer] [*--latch* 0|1] [*--format* csv|summary|min-preview|peaks] [*--max-preview* _S_] ...
 	A sampled input series (header t_s,steer_rad,speed_mps,bank_rad, as
 	*zmp-script* writes from a manoeuvre script), the model at each
 	sample's speed. *--format min-preview* prints the smallest preview on
@@ -65,14 +75,17 @@ CSV (or text); messages and summaries go to standard error.
 	paper's question asked of a script with varying speed); *--format
 	peaks* the peak |yZMP| at every preview.
 
-*sweep* *--vehicle* _FILE_ *--maneuver* 1|2|fishhook|sine-dwell *--amplitude* _LIST_ [*--frequency* _LIST_] [*--speed* _LIST_] [*--jobs* _N_] [*--format* csv|json] [*--method* linear|bisect] [*--max-preview* _S_] [*--strategy* mpc|brake]
+*sweep* *--vehicle* _FILE_ *--maneuver* 1|2|fishhook|sine-dwell *--amplitude* _LIST_ [*--frequency* _LIST_] [*--speed* _LIST_] [*--jobs* _N_] [*--format* csv|json] [*--method* linear|bisect] [*--max-preview* _S_] [*--strategy* mpc|brake|brake+steer]
 	The minimum preview per cell of an amplitude x frequency (x speed) grid
 	(the paper's section 4), on every core. _LIST_ is _A:B:STEP_ or _a,b,c_.
 	The fishhook and the sine with dwell run over amplitude x speed. With
 	*--strategy mpc* each cell's value is the fewest MPC horizon steps that
 	keep the peak below 0.98. With *--strategy brake* it is the smallest
 	preview for braking (full simulations at the falling speed), and a last
-	column speed_lost_mps gives U0 - U(t_end) at that preview.
+	column speed_lost_mps gives U0 - U(t_end) at that preview. With
+	*--strategy brake+steer* it is the fewest horizon steps, as for *mpc*,
+	and the columns speed_lost_mps, brake_peak_n and t_brake_s describe
+	the run at that horizon.
 
 *peaks* *--vehicle* _FILE_ *--maneuver* 1|2 *--amplitude* _DEG_ *--frequency* _HZ_ [*--max-preview* _S_]
 	Peak |yZMP| of the corrected run at every preview (the paper's Fig. 5).

@@ -625,7 +625,9 @@ typedef struct zmp_sim_sample {
     int active;
     const double *x;    /* full state, nx values */
     double speed;       /* m/s, the model's speed at t (falls while braking) */
-    double brake_force; /* N, the brake request in effect (strategy brake) */
+    double brake_force; /* N, the brake request in effect (brake, brake+steer:
+                           its magnitude; the wheel is brake_side) */
+    int brake_side;     /* the braked front wheel, zmp_brake_request.side (0 none) */
 } zmp_sim_sample;
 
 typedef int (*zmp_sim_sink)(void *ctx, const zmp_sim_sample *s);
@@ -637,15 +639,19 @@ typedef struct zmp_sim_config {
     double preview;             /* T, s */
     double threshold;           /* trigger on |previewed| >= this, 1.0 */
     double correction_duration; /* 0: 1/(2f) of the driver profile */
-    /* STRATEGY_MPC: its config (NULL: zmp_mpc_config_default with the
-     * horizon nearest to `preview`, at least one step) */
+    /* STRATEGY_MPC and BRAKE_STEER: its config (NULL: zmp_mpc_config_default
+     * with the horizon nearest to `preview`, at least one step).  BRAKE_STEER
+     * runs it with brake = 1, and a brake_force_max or brake_rate left 0
+     * becomes brake_force_max below (0 there: zmp_brake_force_cap) and that
+     * force over brake_tau. */
     const zmp_mpc_config *mpc;
-    /* STRATEGY_MPC: 1 holds the driver's steering at its value before each
-     * take-over as the MPC's target, as zmpd must (its STEERING input is the
-     * MPC's own angle while it overrides); 0 uses the live profile. */
+    /* STRATEGY_MPC and BRAKE_STEER: 1 holds the driver's steering at its
+     * value before each take-over as the MPC's target, as zmpd must (its
+     * STEERING input is the MPC's own angle while it overrides); 0 uses the
+     * live profile. */
     int mpc_hold_driver;
-    /* STRATEGY_BRAKE: the actuator, as in zmp_guard_config (defaults from
-     * zmp_guard_config_default) */
+    /* STRATEGY_BRAKE and BRAKE_STEER: the actuator, as in zmp_guard_config
+     * (defaults from zmp_guard_config_default) */
     double brake_force_max, brake_tau, brake_duration;
 } zmp_sim_config;
 
@@ -660,13 +666,13 @@ typedef struct zmp_sim_summary {
     double dev_rms;    /* RMS of (steer - driver) over the run, rad */
     double dev_peak;   /* largest |steer - driver|, rad */
     double t_override; /* time the guard's steering was in effect, s */
-    int mpc_solves;    /* QPs solved (STRATEGY_MPC) */
+    int mpc_solves;    /* QPs solved (STRATEGY_MPC, BRAKE_STEER) */
     int mpc_fallbacks; /* decisions that fell back (infeasible, no convergence) */
     int mpc_iter_max;  /* most ADMM iterations of one solve */
-    /* STRATEGY_BRAKE (0 otherwise): */
+    /* STRATEGY_BRAKE and BRAKE_STEER (0 otherwise): */
     double speed_lost; /* m/s lost to braking by the end of the run: U0 - U(t_end)
                           on a profile run, below the series' own speeds on one */
-    double brake_peak; /* largest brake force, N */
+    double brake_peak; /* largest brake force (its magnitude, either wheel), N */
     double t_brake;    /* time with a brake request in effect, s */
 } zmp_sim_summary;
 
@@ -692,8 +698,10 @@ typedef struct zmp_series_config {
     zmp_initial initial;       /* TRIM: at the first sample's speed and bank */
     double preview;            /* T, s */
     zmp_guard_config guard;    /* with TRIM, rest is set to the trim steering */
-    const zmp_mpc_config *mpc; /* strategy mpc: NULL for the defaults with horizon
-                                  = preview; its model follows the speed */
+    const zmp_mpc_config *mpc; /* strategies mpc and brake+steer: NULL for the
+                                  defaults with horizon = preview (brake+steer:
+                                  its brake filled from guard as zmp_sim_config
+                                  says); its model follows the speed */
 } zmp_series_config;
 
 /* Roll model, 10 ms, zero state, T = 0.33 s, the paper's correction #1
@@ -770,10 +778,19 @@ ZMP_API int zmp_search_cell_profile(zmp_search_ctx *ctx, const zmp_profile *driv
  * (of base->dt, 1..ZMP_MPC_N) for which the MPC keeps the peak |current
  * yZMP| below `accept`; min_preview is that horizon in s.  Full
  * simulations (zmp_simulate), a failing one stopped at the acceptance
- * level; the scan is upward like the paper's. */
+ * level; the scan is upward like the paper's.  base->brake = 1 asks it of
+ * brake+steer (the brake actuator zmp_sim_config_default's). */
 ZMP_API int zmp_search_mpc_cell(const zmp_vehicle *v, const zmp_scenario *s,
                                 const zmp_profile *driver, const zmp_mpc_config *base,
                                 double accept, zmp_search_result *out);
+/* The same question for a whole simulation config: strategy MPC or
+ * BRAKE_STEER, base->mpc (not NULL) the MPC whose horizon is scanned,
+ * everything else (scenario, driver, the brake actuator and duration,
+ * mpc_hold_driver) as base says.  *at_min (may be NULL) gets the summary of
+ * the run at the minimum horizon (intrusiveness, speed lost, braking),
+ * zeroed unless FOUND. */
+ZMP_API int zmp_search_horizon_cell(const zmp_vehicle *v, const zmp_sim_config *base, double accept,
+                                    zmp_search_result *out, zmp_sim_summary *at_min);
 /* The paper's question asked of braking: the smallest preview (0, step, ...
  * max of sc) for which strategy brake, with the actuator, scenario, driver
  * and threshold of base, keeps the peak |current yZMP| below sc->accept.
@@ -791,8 +808,8 @@ ZMP_API int zmp_search_peaks(zmp_search_ctx *ctx, double amplitude, double frequ
 
 /* The minimum preview of a sampled input series (a script): the model at
  * each sample's speed, the guard c->guard (its strategy, threshold and
- * corrections; c->preview is what is searched; not the MPC, whose horizon
- * zmp_search_mpc_cell searches).  From sc only accept,
+ * corrections; c->preview is what is searched; not the MPC nor brake+steer,
+ * whose horizon zmp_search_horizon_cell searches).  From sc only accept,
  * preview_step and preview_max are used; the scan is linear whatever
  * sc->method says (the peak is not monotonic in the preview on a general
  * script).  ZMP_E_INVAL for a bad argument or sample (as

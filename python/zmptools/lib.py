@@ -141,7 +141,8 @@ class Scenario(ctypes.Structure):
 class SimSample(ctypes.Structure):
     _fields_ = [("t", _D), ("steer", _D), ("yzmp_now", _D),
                 ("yzmp_preview", _D), ("state", _I), ("active", _I),
-                ("x", ctypes.POINTER(_D)), ("speed", _D), ("brake_force", _D)]
+                ("x", ctypes.POINTER(_D)), ("speed", _D), ("brake_force", _D),
+                ("brake_side", _I)]
 
 
 class SimConfig(ctypes.Structure):
@@ -558,7 +559,7 @@ def _sample_sink(kind: int) -> tuple[list[dict[str, Any]], Any]:
         out.append({"t": s.t, "steer": s.steer, "yzmp_now": s.yzmp_now,
                     "yzmp_preview": s.yzmp_preview, "state": s.state,
                     "active": s.active, "x": s.x[:nx], "speed": s.speed,
-                    "brake_force": s.brake_force})
+                    "brake_force": s.brake_force, "brake_side": s.brake_side})
         return 0
 
     return out, SIM_SINK(sink)

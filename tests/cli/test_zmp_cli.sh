@@ -34,7 +34,16 @@ bad=(
   "sim --vehicle $V --maneuver 1 --brake-force 5000|--brake-force"
   "sim --vehicle $V --maneuver 1 --strategy brake --brake-tau 0|--brake-tau"
   "sim --vehicle $V --maneuver 1 --strategy brake --brake-duration nan|--brake-duration"
-  "sweep --vehicle $V --maneuver 1 --amplitude 1 --frequency 0.5 --strategy brake+steer|--strategy"
+  "sweep --vehicle $V --maneuver 1 --amplitude 1 --frequency 0.5 --strategy brake+stear|--strategy"
+  "sim --vehicle $V --maneuver 1 --rho-brake 0.123|--rho-brake"
+  "sim --vehicle $V --maneuver 1 --strategy mpc --rho-brake 0.123|--rho-brake"
+  "sim --vehicle $V --maneuver 1 --strategy brake+steer --rho-brake -1|--rho-brake"
+  "sim --vehicle $V --maneuver 1 --strategy brake+steer --brake-tau 0|--brake-tau"
+  "sim --vehicle $V --maneuver 1 --strategy brake+steer --preview 5|horizon"
+  "sim --vehicle $V --maneuver 1 --strategy brake --mpc-driver held|--mpc-driver"
+  "sim --vehicle $V --input $OUT/series.csv --strategy brake+steer --format min-preview|--format"
+  "sweep --vehicle $V --maneuver 1 --amplitude 1 --frequency 0.5 --strategy brake --rho-brake 0.123|--rho-brake"
+  "sweep --vehicle $V --maneuver 1 --amplitude 1 --frequency 0.5 --strategy brake+steer --brake-force -1|--brake-force"
   "sweep --vehicle $V --maneuver 1 --amplitude 1 --frequency 0.5 --brake-tau 0.2|--brake-tau"
   "peaks --vehicle $V --maneuver 1 --max-preview -1|--max-preview"
   "table --vehicle $V --speeds 5:1e308:1e-300|--speeds"
@@ -46,6 +55,7 @@ bad=(
   "table --vehicle $V --emit c --prefix a*/b -o $OUT/p3|--prefix"
   "table --vehicle $V --emit c --prefix ok -o $OUT/bad\"name|-o"
 )
+printf 't_s,steer_rad,speed_mps,bank_rad\n0,0,26.8,0.1\n0.01,0,26.8,0.1\n' > "$OUT/series.csv"
 for case in "${bad[@]}"; do
   args=${case%|*}
   want=${case##*|}

@@ -315,6 +315,67 @@ START_TEST(bad_search_arguments)
 }
 END_TEST
 
+/* The paper's question asked of the MPC (zmp_search_mpc_cell) and of a
+ * whole simulation config (zmp_search_horizon_cell): the fewest horizon
+ * steps that keep the peak below 0.98, and the run at that horizon. */
+START_TEST(mpc_horizon_search)
+{
+    const zmp_vehicle v = gmc();
+    zmp_sim_config c;
+    zmp_sim_config_default(&c);
+    c.scn.dt = 0.01;
+    c.driver.amplitude = -12.0 * DEG; /* (-12 deg, 0.9 Hz): 0.10 s, 5 steps */
+    c.driver.frequency = 0.9;
+    zmp_mpc_config mc;
+    zmp_mpc_config_default(&mc);
+    zmp_search_result r, r2;
+    ck_assert_int_eq(zmp_search_mpc_cell(&v, &c.scn, &c.driver, &mc, 0.98, &r), ZMP_OK);
+    ck_assert_int_eq(r.status, ZMP_SEARCH_FOUND);
+    ck_assert_double_gt(r.peak_uncorrected, 1.0);
+    const int h = (int)lround(r.min_preview / mc.dt);
+    ck_assert_int_eq(r.simulations, h);
+    ck_assert_int_gt(h, 2);
+    /* the same question through the whole config, with its summary */
+    c.strategy = ZMP_STRATEGY_MPC;
+    c.mpc = &mc;
+    zmp_sim_summary at, s;
+    ck_assert_int_eq(zmp_search_horizon_cell(&v, &c, 0.98, &r2, &at), ZMP_OK);
+    ck_assert(r2.status == r.status && r2.min_preview == r.min_preview &&
+              r2.peak_at_min_preview == r.peak_at_min_preview);
+    ck_assert_int_eq(mc.horizon, 17); /* the caller's config is left alone */
+    /* the definition: the minimum passes with that summary, one step less
+     * does not */
+    mc.horizon = h;
+    ck_assert_int_eq(zmp_simulate(&v, &c, NULL, NULL, &s), ZMP_OK);
+    ck_assert(s.peak_now == r.peak_at_min_preview && s.dev_rms == at.dev_rms &&
+              s.mpc_solves == at.mpc_solves && s.samples == at.samples);
+    if (h > 1) {
+        mc.horizon = h - 1;
+        ck_assert_int_eq(zmp_simulate(&v, &c, NULL, NULL, &s), ZMP_OK);
+        ck_assert_double_ge(s.peak_now, 0.98);
+    }
+    /* zmpd's variant, the driver held at its value before the take-over */
+    c.mpc_hold_driver = 1;
+    ck_assert_int_eq(zmp_search_horizon_cell(&v, &c, 0.98, &r2, &at), ZMP_OK);
+    ck_assert_int_eq(r2.status, ZMP_SEARCH_FOUND);
+    /* below lift: nothing to search, the summary zeroed */
+    c.driver.amplitude = -2.0 * DEG;
+    ck_assert_int_eq(zmp_search_horizon_cell(&v, &c, 0.98, &r2, &at), ZMP_OK);
+    ck_assert_int_eq(r2.status, ZMP_SEARCH_NO_ROLLOVER);
+    ck_assert(at.samples == 0 && at.peak_now == 0.0);
+    /* the MPC's strategies only, with a config */
+    c.strategy = ZMP_STRATEGY_BRAKE;
+    ck_assert_int_eq(zmp_search_horizon_cell(&v, &c, 0.98, &r2, NULL), ZMP_E_INVAL);
+    c.strategy = ZMP_STRATEGY_MPC;
+    c.mpc = NULL;
+    ck_assert_int_eq(zmp_search_horizon_cell(&v, &c, 0.98, &r2, NULL), ZMP_E_INVAL);
+    c.mpc = &mc;
+    ck_assert_int_eq(zmp_search_horizon_cell(&v, &c, 0.0, &r2, NULL), ZMP_E_INVAL);
+    ck_assert_int_eq(zmp_search_horizon_cell(NULL, &c, 0.98, &r2, NULL), ZMP_E_INVAL);
+    ck_assert_int_eq(zmp_search_horizon_cell(&v, &c, 0.98, NULL, NULL), ZMP_E_INVAL);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("search");
@@ -329,6 +390,7 @@ int main(void)
     tcase_add_test(c, paper_trends);
     tcase_add_test(c, trim_initial_state);
     tcase_add_test(c, bad_search_arguments);
+    tcase_add_test(c, mpc_horizon_search);
     suite_add_tcase(s, c);
     return run_suite(s);
 }

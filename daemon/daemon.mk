@@ -108,7 +108,7 @@ ZMPD_TEST_OBJ := $(O)/obj/tests/daemon/test_frames.o $(O)/obj/tests/daemon/test_
     $(O)/obj/tests/daemon/bench_pipeline.o $(O)/obj/tests/daemon/test_binding.o \
     $(O)/obj/tests/daemon/test_attacks.o \
     $(O)/obj/tests/daemon/test_secoc.o $(O)/obj/tests/daemon/bench_secoc.o \
-    $(O)/obj/tests/daemon/zmpd_fixture.o
+    $(O)/obj/tests/daemon/zmpd_fixture.o $(O)/obj/tests/daemon/plant_loop.o
 $(ZMPD_TEST_OBJ): ALL_CFLAGS += $(ZMPD_TEST_CFLAGS)
 $(ZMPD_TEST_OBJ): | $(ZMPD_GEN)/zmp_dbc.h $(ZMPD_GEN)/zmp_dbc_limits.h $(ZMPD_GEN)/vehicle/zmp_dbc_vehicle.h
 
@@ -131,7 +131,8 @@ $(ZMPD_TEST_DIR)/test_zmpd: $(O)/obj/tests/daemon/test_zmpd.o $(ZMPD_OBJ) \
 	$(CC) $(ALL_LDFLAGS) $(ZMPD_WRAP) -o $@ $^ $(CMOCKA_LIBS) $(LIB_LIBS) $(ZMPD_LIBS) $(DL_LIBS)
 
 $(ZMPD_TEST_DIR)/test_pipeline: $(O)/obj/tests/daemon/test_pipeline.o $(ZMPD_OBJ) \
-        $(ZMPD_GEN_OBJ) $(ZMPD_SIM_OBJ) $(ZMPD_FIX_OBJ) $(LIBZMP_A)
+        $(ZMPD_GEN_OBJ) $(ZMPD_SIM_OBJ) $(ZMPD_FIX_OBJ) $(O)/obj/tests/daemon/plant_loop.o \
+        $(LIBZMP_A)
 	@mkdir -p $(@D)
 	$(CC) $(ALL_LDFLAGS) -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc -o $@ $^ $(CMOCKA_LIBS) $(LIB_LIBS) $(ZMPD_LIBS) $(DL_LIBS)
 

@@ -114,6 +114,8 @@ static void send_brake(zmpd_monitor *m, const zmp_brake_request *r, int active, 
         bad_output(m, t, "brake request", "a release");
     m->ctr_brake = (m->ctr_brake + 1) % ZMPD_E2E_COUNTER_MOD;
     m->brake_active = active;
+    /* what the wheel holds until the next request: the preview's moment */
+    m->brake_mz = active && isfinite(r->mz) ? r->mz : 0.0;
     if (active)
         m->interval2.braked = 1;
     m->total.brake_out++;
@@ -153,6 +155,8 @@ static void hand_back(zmpd_monitor *m, int64_t t, const char *why)
 static void degrade(zmpd_monitor *m, int64_t t, const char *why)
 {
     zmp_observer_reset(&m->obs);
+    memset(m->xm, 0, sizeof m->xm); /* the estimate starts over, whole */
+    m->mz_now = 0.0;
     zmpd_plaus_reset(&m->plaus);
     m->implausible_run = 0;
     hand_back(m, t, why);
@@ -278,6 +282,60 @@ static void requalifying_sample(zmpd_monitor *m, int64_t t, const char *why)
     send_status(m, &st, t);
 }
 
+/* The normalised yZMP that the brake request in effect adds at horizon ih
+ * (its moment held over the preview); 0 while no brake is applied. */
+static double held_moment(const zmpd_monitor *m, const zmp_speed_pos *pos, int ih)
+{
+    static const double zero[ZMP_NR_MAX];
+    if (m->brake_mz == 0.0 || !m->tables->mz_table.rows)
+        return 0.0;
+    const double u[ZMP_NU] = { 0.0, m->brake_mz };
+    return zmp_table_eval_at(&m->tables->mz_table, pos, ih, zero, u);
+}
+
+/* The brake's yaw moment is an input the observer's model does not have.
+ * Its response is known exactly, so it is stepped beside the observer and
+ * superposed on the estimate (the model is linear): the filter is given the
+ * measurements less what the moment did, and keeps seeing the vehicle it
+ * models.  xm advances with the moment in effect over the last period; zo =
+ * z - C xm - what the moment in effect now gives the sensors at once.  C is
+ * the observer's, interpolated in speed as it interpolates its own. */
+static void moment_response(zmpd_monitor *m, const zmp_speed_pos *pos, double U,
+                            const double z[ZMP_NM], double zo[ZMP_NM])
+{
+    const zmpd_tables *md = m->tables;
+    const int nr = md->table.nr;
+    const double mz_prev = m->mz_now;
+    m->mz_now = m->brake_mz;
+    memcpy(zo, z, sizeof(double) * ZMP_NM);
+    double left = 0.0;
+    for (int i = 0; i < nr; i++)
+        left = fmax(left, fabs(m->xm[i]));
+    if (!md->mz_table.disc || (mz_prev == 0.0 && m->mz_now == 0.0 && left < 1e-12)) {
+        memset(m->xm, 0, sizeof m->xm); /* nothing (left) of a moment */
+        return;
+    }
+    double ad[ZMP_NR_MAX][ZMP_NR_MAX], bd[ZMP_NR_MAX][ZMP_NU], xn[ZMP_NR_MAX];
+    (void)zmp_table_disc_at(&md->mz_table, pos, ad, bd); /* the table has dt > 0 */
+    for (int i = 0; i < nr; i++) {
+        xn[i] = bd[i][ZMP_U_BANK] * mz_prev;
+        for (int j = 0; j < nr; j++)
+            xn[i] += ad[i][j] * m->xm[j];
+    }
+    memcpy(m->xm, xn, sizeof(double) * (size_t)nr);
+    const zmp_observer_gains *g = &md->gains;
+    const double s = (U - g->cfg.speeds.start) / g->cfg.speeds.step;
+    const int k = s <= 0.0 ? 0 : (s >= g->n - 1 ? g->n - 2 : (int)s);
+    const double w = fmin(fmax(s - k, 0.0), 1.0);
+    const zmp_observer_node *a = &g->node[k], *b = a + 1;
+    for (int j = 0; j < ZMP_NM; j++) {
+        double y = md->imu_mz[j] * m->mz_now;
+        for (int i = 0; i < nr; i++)
+            y += ((1.0 - w) * a->c[j][i] + w * b->c[j][i]) * m->xm[i];
+        zo[j] -= y;
+    }
+}
+
 static void on_sample(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
 {
     const zmpd_tables *md = m->tables;
@@ -309,20 +367,28 @@ static void on_sample(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
         return;
     }
     zmp_speed_pos pos;
-    if (zmp_table_locate(&md->table, speed, &pos) != ZMP_OK ||
-        zmp_observer_step(&md->gains, &m->obs, speed, u, z, sensors) != ZMP_OK) {
+    double zo[ZMP_NM];
+    const int located = zmp_table_locate(&md->table, speed, &pos) == ZMP_OK;
+    if (located)
+        moment_response(m, &pos, speed, z, zo);
+    if (!located || zmp_observer_step(&md->gains, &m->obs, speed, u, zo, sensors) != ZMP_OK) {
         degraded_sample(m, t_ns, "speed outside the tables");
         return;
     }
+    for (int i = 0; i < md->table.nr; i++)
+        m->x_est[i] = m->obs.x[i] + m->xm[i];
 
     /* Previewed yZMP on the horizon lattice: the first point at or beyond
-     * |1| gives the time to lift, interpolated inside its interval. */
-    const double *xr = m->obs.x;
-    double y_now = zmp_table_eval_at(&md->table, &pos, 0, xr, u);
+     * |1| gives the time to lift, interpolated inside its interval.  The
+     * brake request in effect is held over the preview as every input is
+     * (zmp_simulate's braked run does the same): its moment's part comes
+     * from the moment table, located on the same speed grid. */
+    const double *xr = m->x_est;
+    double y_now = zmp_table_eval_at(&md->table, &pos, 0, xr, u) + held_moment(m, &pos, 0);
     double y_prev = y_now, ttl = fabs(y_now) >= 1.0 ? 0.0 : -1.0;
     double a_prev = fabs(y_now);
     for (int ih = 1; ih < md->n_h; ih++) {
-        y_prev = zmp_table_eval_at(&md->table, &pos, ih, xr, u);
+        y_prev = zmp_table_eval_at(&md->table, &pos, ih, xr, u) + held_moment(m, &pos, ih);
         double a = fabs(y_prev);
         if (ttl < 0.0 && a >= 1.0)
             ttl = md->h_step * ((ih - 1) + (1.0 - a_prev) / (a - a_prev));
@@ -332,7 +398,7 @@ static void on_sample(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
     /* Inputs against each other and the model: an implausible sample
      * starts no correction; a run of them is a fault (DEGRADED). */
     const int implausible =
-        zmpd_plaus_step(&m->plaus, &md->gains, speed, u, z, m->obs.x, m->cfg->imu_period);
+        zmpd_plaus_step(&m->plaus, &md->gains, speed, u, zo, m->obs.x, m->cfg->imu_period);
     if (implausible) {
         m->total.implausible++;
         m->interval2.implausible++;
@@ -850,6 +916,9 @@ int zmpd_monitor_init(zmpd_monitor *m, const zmpd_config *c, const zmpd_tables *
     m->last = degraded_status(m);
     if (zmp_guard_init(&m->guard, &c->guard) != ZMP_OK)
         return -1;
+    /* a braked preview without its moment would be the unbraked one */
+    if (brakes(m) && !tables->mz_table.rows)
+        return -1;
     m->mpc.slot = -1;
     if (c->guard.strategy == ZMP_STRATEGY_MPC) {
         zmp_mpc_config mc;
@@ -877,8 +946,10 @@ void zmpd_monitor_set_tables(zmpd_monitor *m, const zmpd_tables *tables)
     /* The estimate carries over when the new model has the same states
      * (the same physical quantities): a reload is not a restart.  The
      * caller swaps only between corrections, so the guard has none. */
-    if (!m->tables || m->tables->gains.nr != tables->gains.nr)
+    if (!m->tables || m->tables->gains.nr != tables->gains.nr) {
         zmp_observer_reset(&m->obs);
+        memset(m->xm, 0, sizeof m->xm);
+    }
     m->tables = tables;
     m->plaus.g = tables->vehicle.g;
     zmp_guard_reset(&m->guard);

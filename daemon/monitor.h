@@ -56,6 +56,13 @@ typedef struct zmpd_monitor {
     zmpd_limiter brake_lim; /* the running brake request's BrakeForce */
     int brake_active;       /* last ZMP_BRAKE_REQUEST said Active ... */
     int brake_side;         /* ... on this wheel (+1 left front, -1 right) */
+    double brake_mz;        /* N m: its yaw moment, the request in effect
+                               at the next sample (0 after a release) */
+    double mz_now;          /* N m: the moment in effect at the last sample */
+    /* The brake moment's own response, stepped beside the observer (whose
+     * model has no moment) and superposed: x_est = obs.x + xm. */
+    double xm[ZMP_NR_MAX];
+    double x_est[ZMP_NR_MAX]; /* the reduced state the last sample decided on */
     int limit_block;        /* ended by the duration limit: no new
                                one until |preview| < warn */
     zmpd_auth *auth;        /* NULL: classical frames (secoc off) */

@@ -1,12 +1,32 @@
 /*
  * tables.c - what zmpd builds from a vehicle file at start-up and on SIGHUP:
- * the preview table over its speeds and horizons, the observer's gains, and
- * the MPC's model table; the only place in zmpd that allocates.
+ * the preview table over its speeds and horizons, the observer's gains, the
+ * MPC's model table and, for the brake strategies, the yaw moment's tables;
+ * the only place in zmpd that allocates.
  */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 #include "tables.h"
+
+/* The accelerometer feels a yaw moment at once, through the derivatives
+ * it reads (zmp_sensor_rows: Vdot + accel_x rdot + accel_z phiddot); the
+ * moment's column M^-1 e_yaw does not depend on the speed.  The gyros
+ * read states only. */
+static int imu_moment(const zmp_vehicle *v, const zmpd_config *c, double out[ZMP_NM])
+{
+    zmp_model b, mm;
+    int rc = zmp_model_build(v, c->model, c->speeds.start, &b);
+    if (rc == ZMP_OK)
+        rc = zmp_model_yaw_moment(v, &b, &mm);
+    if (rc != ZMP_OK)
+        return rc;
+    const int in = ZMP_U_BANK; /* the moment model's second input is M_z */
+    out[ZMP_Z_YAW_RATE] = out[ZMP_Z_ROLL_RATE] = out[ZMP_Z_ROLL] = 0.0;
+    out[ZMP_Z_LAT_ACCEL] = mm.B[ZMP_X_V][in] + c->observer.accel_x * mm.B[ZMP_X_R][in] +
+                           c->observer.accel_z * mm.B[ZMP_X_PHIDOT][in];
+    return ZMP_OK;
+}
 
 int zmpd_tables_build(zmpd_tables *m, const zmpd_config *c, char *err, size_t errlen)
 {
@@ -53,9 +73,26 @@ int zmpd_tables_build(zmpd_tables *m, const zmpd_config *c, char *err, size_t er
         zmpd_tables_free(m);
         return -1;
     }
-    if (c->guard.strategy == ZMP_STRATEGY_MPC) {
+    const zmp_strategy s = c->guard.strategy;
+    const int brake = s == ZMP_STRATEGY_BRAKE || s == ZMP_STRATEGY_BRAKE_STEER;
+    if (brake) {
+        /* The brake request's yaw moment, held over the preview as the
+         * simulation holds it: the same grid and horizons, the moment model's
+         * rows (its part, added to the bank table's by superposition). */
+        zmp_table_config mz = tc;
+        mz.yaw_moment = 1;
+        mz.dt = c->imu_period; /* the observer's step of its response */
+        if ((rc = zmp_table_build(&m->vehicle, &mz, &m->mz_table)) != ZMP_OK ||
+            (rc = imu_moment(&m->vehicle, c, m->imu_mz)) != ZMP_OK) {
+            snprintf(err, errlen, "%s: yaw-moment table: %s", c->vehicle, zmp_strerror(rc));
+            zmpd_tables_free(m);
+            return -1;
+        }
+    }
+    if (s == ZMP_STRATEGY_MPC || s == ZMP_STRATEGY_BRAKE_STEER) {
         /* The MPC's model: horizon 0 (yZMP now) and the discrete model at
-         * its prediction step, interpolated in speed like the rows. */
+         * its prediction step, interpolated in speed like the rows; with the
+         * brake, the moment's on the same grid. */
         zmp_mpc_config mc;
         zmpd_mpc_config(c, &mc);
         zmp_table_config mt = tc;
@@ -64,6 +101,12 @@ int zmpd_tables_build(zmpd_tables *m, const zmpd_config *c, char *err, size_t er
         mt.dt = mc.dt;
         if ((rc = zmp_table_build(&m->vehicle, &mt, &m->mpc_table)) != ZMP_OK) {
             snprintf(err, errlen, "%s: MPC model table: %s", c->vehicle, zmp_strerror(rc));
+            zmpd_tables_free(m);
+            return -1;
+        }
+        mt.yaw_moment = 1;
+        if (brake && (rc = zmp_table_build(&m->vehicle, &mt, &m->mpc_mz_table)) != ZMP_OK) {
+            snprintf(err, errlen, "%s: MPC yaw-moment table: %s", c->vehicle, zmp_strerror(rc));
             zmpd_tables_free(m);
             return -1;
         }
@@ -91,6 +134,8 @@ void zmpd_tables_free(zmpd_tables *m)
 {
     zmp_table_free(&m->table);
     zmp_table_free(&m->mpc_table);
+    zmp_table_free(&m->mz_table);
+    zmp_table_free(&m->mpc_mz_table);
     zmp_observer_free(&m->gains);
     m->built = 0;
 }

@@ -19,6 +19,7 @@
 #include "zmpd_fixture.h"
 #include "out_frames.h"
 #include "sim_frames.h"
+#include "plant_loop.h"
 
 #define VEHICLE ZMP_SRCDIR "/vehicles/gmc2500-1989.ini"
 #define MAXIN 16384
@@ -340,6 +341,15 @@ static void test_bad_imu_dropped(void **state)
 }
 
 /* Counter jump: the frame after a lost one is dropped, the next is used. */
+/* The tables of strategy s (a brake strategy's carry the moment's). */
+static void use_strategy(fixture *x, zmp_strategy s)
+{
+    zmpd_tables_free(&x->tables);
+    x->cfg.guard.strategy = s;
+    if (zfix_tables(&x->cfg, VEHICLE, &x->tables, "test_pipeline") != 0)
+        fail_msg("no tables");
+}
+
 static void rerun(fixture *x)
 {
     zmpd_sink sink = { capture_write, &x->out };
@@ -650,11 +660,8 @@ static void test_strategy_none(void **state)
 static void test_strategy_mpc(void **state)
 {
     fixture *x = *state;
-    zmpd_tables_free(&x->tables);
-    x->cfg.guard.strategy = ZMP_STRATEGY_MPC;
     x->cfg.horizon = 0.34;
-    if (zfix_tables(&x->cfg, VEHICLE, &x->tables, "test_pipeline") != 0)
-        fail_msg("no tables");
+    use_strategy(x, ZMP_STRATEGY_MPC);
     zmpd_sink sink = { capture_write, &x->out };
     x->out.n = 0;
     assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->tables, sink), 0);
@@ -691,11 +698,8 @@ static void test_strategy_mpc(void **state)
 static void mpc_rerun(fixture *x)
 {
     zmpd_monitor_free(&x->mon);
-    zmpd_tables_free(&x->tables);
-    x->cfg.guard.strategy = ZMP_STRATEGY_MPC;
     x->cfg.horizon = 0.34;
-    if (zfix_tables(&x->cfg, VEHICLE, &x->tables, "test_pipeline") != 0)
-        fail_msg("no tables");
+    use_strategy(x, ZMP_STRATEGY_MPC);
     rerun(x);
 }
 
@@ -776,7 +780,7 @@ static void brake_requests(const capture *c, brake_run *b)
 static void test_strategy_brake(void **state)
 {
     fixture *x = *state;
-    x->cfg.guard.strategy = ZMP_STRATEGY_BRAKE;
+    use_strategy(x, ZMP_STRATEGY_BRAKE);
     zmpd_sink sink = { capture_write, &x->out };
     x->out.n = 0;
     assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->tables, sink), 0);
@@ -820,13 +824,115 @@ static void test_strategy_brake(void **state)
             assert_int_equal(diag2_of(&x->out.f[i]).braked, 0);
 }
 
+/* zmpd previews a braked run as zmp_simulate does: the request in effect
+ * (the one it sent last, after its limiter) held over the preview.  At every
+ * braked sample zmpd's current and previewed yZMP equal the library's
+ * stepper (exact rows at the bus's speed, the moment added by superposition)
+ * on zmpd's own estimate, and differ from the preview without the moment. */
+static void test_brake_preview_holds_the_moment(void **state)
+{
+    fixture *x = *state;
+    use_strategy(x, ZMP_STRATEGY_BRAKE);
+    zmpd_sink sink = { capture_write, &x->out };
+    x->out.n = 0;
+    assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->tables, sink), 0);
+    const zmp_table *tb = &x->tables.table;
+    zmp_stepper st;
+    assert_int_equal(zmp_stepper_init(&st, &x->vehicle, ZMP_MODEL_ROLL, x->sim.dt, x->cfg.horizon,
+                                      x->sim.speed),
+                     ZMP_OK);
+    assert_int_equal(zmp_stepper_add_yaw_moment(&st), ZMP_OK);
+    int braked = 0;
+    double err = 0.0, part = 0.0;
+    allocs = 0;
+    for (int i = 0; i < x->n_in; i++) {
+        const double mz = x->mon.brake_mz;
+        const uint64_t samples = x->mon.total.imu;
+        zmpd_monitor_frame(&x->mon, &x->in[i]);
+        if (mz == 0.0 || x->mon.total.imu == samples || x->mon.state == ZMPD_STATE_DEGRADED)
+            continue;
+        double xf[ZMP_NX_MAX] = { 0 };
+        for (int k = 0; k < tb->nr; k++)
+            xf[tb->ridx[k]] = x->mon.x_est[k];
+        const double u[ZMP_NU] = { x->mon.q[ZMPD_Q_STEER], x->mon.q[ZMPD_Q_BANK] };
+        assert_int_equal(zmp_stepper_set_speed(&st, x->mon.q[ZMPD_Q_SPEED]), ZMP_OK);
+        double yn, yp, yn0, yp0;
+        zmp_stepper_yzmp_mz(&st, xf, u, mz, &yn, &yp);
+        zmp_stepper_yzmp(&st, xf, u, &yn0, &yp0);
+        err = fmax(err, fmax(fabs(x->mon.last.yzmp_now - yn), fabs(x->mon.last.yzmp_preview - yp)));
+        part = fmax(part, fabs(yp - yp0));
+        braked++;
+    }
+    assert_int_equal(allocs, 0);
+    print_message("%d braked samples: zmpd - library %.2e, the held moment's part up to %.3f\n",
+                  braked, err, part);
+    assert_true(braked > 100);
+    assert_true(part > 0.1);
+    assert_true(err < 1e-6);
+}
+
+/* The library's braked run (zmp_simulate, strategy brake, the guard's
+ * settings of zmp_paper_guard) against zmpd in closed loop with the same
+ * model: ZMP_BRAKE_REQUEST applied from the next sample on. */
+static void brake_loop(fixture *x, double amplitude, double frequency, zloop_result *r,
+                       zmp_sim_summary *s)
+{
+    use_strategy(x, ZMP_STRATEGY_BRAKE);
+    x->cfg.sample_clock = 1;
+    x->sim.amplitude = amplitude;
+    x->sim.frequency = frequency;
+    x->sim.duration = 3.0;
+    allocs = 0;
+    assert_int_equal(zloop_run(&x->mon, &x->cfg, &x->tables, &x->sim, r), 0);
+    assert_int_equal(allocs, 0);
+    zmp_sim_config sc;
+    zmp_sim_config_default(&sc);
+    sc.scn.speed = x->sim.speed;
+    sc.scn.bank = x->sim.bank;
+    sc.scn.dt = x->sim.dt;
+    sc.scn.duration = x->sim.duration;
+    sc.driver.amplitude = amplitude;
+    sc.driver.frequency = frequency;
+    sc.strategy = ZMP_STRATEGY_BRAKE;
+    sc.preview = x->cfg.horizon;
+    assert_int_equal(zmp_simulate(&x->vehicle, &sc, NULL, NULL, s), ZMP_OK);
+    print_message("%+.1f deg %.2f Hz: zmpd in the loop peak %.4f at %.2f s, braking %.2f s, "
+                  "%d release(s), speed lost %.3f m/s; zmp_simulate %.4f at %.2f s, %.2f s, "
+                  "%.3f m/s\n",
+                  amplitude / (M_PI / 180.0), frequency, r->peak, r->t_peak, r->t_brake,
+                  r->brake_releases, r->speed_lost, s->peak_now, s->t_peak, s->t_brake,
+                  s->speed_lost);
+}
+
+/* In closed loop zmpd brakes as zmp_simulate does: the same trigger, the
+ * same peak, and, on a case the brake keeps below lift, the same release and
+ * re-application, which the held moment in the preview decides (without it
+ * zmpd brakes 1 m/s more there) on an estimate that carries the moment's
+ * response (without it zmpd releases a sample late). */
+static void test_brake_closed_loop_matches_simulation(void **state)
+{
+    fixture *x = *state;
+    zloop_result r;
+    zmp_sim_summary s;
+    brake_loop(x, -8.5 * M_PI / 180.0, 0.55, &r, &s); /* the paper's case */
+    assert_true(fabs(r.t_trigger - s.t_trigger) < 1e-9);
+    assert_true(fabs(r.peak - s.peak_now) < 5e-4);
+    zmpd_monitor_free(&x->mon);
+    brake_loop(x, -4.0 * M_PI / 180.0, 0.9, &r, &s);
+    assert_true(s.peak_now < 1.0 && r.peak < 1.0);
+    assert_true(fabs(r.t_trigger - s.t_trigger) < 1e-9);
+    assert_true(fabs(r.peak - s.peak_now) < 5e-4);
+    assert_true(fabs(r.t_brake - s.t_brake) < 0.015); /* a sample */
+    assert_true(fabs(r.speed_lost - s.speed_lost) < 0.005);
+}
+
 /* [limits] bounds every brake request in force (and by max_decel x mass),
  * in rate against the last one (from 0 at the start), and in duration;
  * a cut request counts in Limited once. */
 static void test_brake_authority_limits(void **state)
 {
     fixture *x = *state;
-    x->cfg.guard.strategy = ZMP_STRATEGY_BRAKE;
+    use_strategy(x, ZMP_STRATEGY_BRAKE);
     rerun(x);
     assert_int_equal(x->mon.total.limited, 0); /* the defaults cut nothing */
     static brake_run b;
@@ -862,7 +968,7 @@ static void test_brake_authority_limits(void **state)
 static void test_brake_released_on_lost_input(void **state)
 {
     fixture *x = *state;
-    x->cfg.guard.strategy = ZMP_STRATEGY_BRAKE;
+    use_strategy(x, ZMP_STRATEGY_BRAKE);
     rerun(x);
     static brake_run b;
     brake_requests(&x->out, &b);
@@ -931,6 +1037,8 @@ int main(void)
         T(test_authority_limits),
         T(test_lost_frame_keeps_the_trigger),
         T(test_strategy_brake),
+        T(test_brake_preview_holds_the_moment),
+        T(test_brake_closed_loop_matches_simulation),
         T(test_brake_authority_limits),
         T(test_brake_released_on_lost_input),
         cmocka_unit_test(test_limiter_nan_keeps_the_rate),

@@ -5,8 +5,8 @@ braking vehicle (the wheel's force as the yaw-moment input of libzmp's
 model, the speed falling by force / mass).  Lockstep at the round trip's
 pace (zmpd counts IMU samples, [guard] clock = samples): every judgement is
 in ticks and frames, none in wall-clock time."""
+import csv
 import random
-import re
 import subprocess
 
 import pytest
@@ -29,15 +29,16 @@ def brake_config(tmp_path, extra=""):
     return str(p)
 
 
-def zmp_sim_brake_peak():
-    """`zmp sim --strategy brake`'s peak on the same case, or None while
-    this libzmp's sim has no brake strategy."""
-    p = subprocess.run([str(ZMP), "sim", "--vehicle", str(VEHICLE), "--maneuver", "1",
-                        "--strategy", "brake", "--preview", HORIZON, "--dt", "0.01",
-                        "--duration", str(DURATION), "--format", "summary"],
-                       check=False, capture_output=True, text=True)
-    m = re.search(r"peak \|yZMP\| ([0-9.]+)", p.stdout)
-    return float(m.group(1)) if p.returncode == 0 and m else None
+def zmp_sim_braked(strategy="brake", *extra):
+    """`zmp sim --strategy STRATEGY` on the same case, every digit of its
+    CSV: (peak |yZMP now|, speed lost by the last sample)."""
+    out = subprocess.run([str(ZMP), "sim", "--vehicle", str(VEHICLE), "--maneuver", "1",
+                          "--strategy", strategy, "--preview", HORIZON, "--dt", "0.01",
+                          "--duration", str(DURATION), "--format", "csv", *extra],
+                         check=True, capture_output=True, text=True).stdout
+    rows = list(csv.DictReader(line for line in out.splitlines() if "," in line))
+    speed = [float(r["speed_mps"]) for r in rows]
+    return max(abs(float(r["yzmp_now"])) for r in rows), speed[0] - speed[-1]
 
 
 def check_braking(res, vehicle_mass):
@@ -80,11 +81,12 @@ def test_brake_closed_loop_signed_then_attacks(zmpd_factory, iface, tmp_path):
         captured.append(r[1])
     sniff.close()
     b0, b1 = res.braking_span()
-    want = zmp_sim_brake_peak()
-    record("closed_loop_brake", horizon=float(HORIZON), peak=round(res.peak(), 4),
+    want, want_lost = zmp_sim_braked()
+    record("closed_loop_brake", horizon=float(HORIZON), peak=round(res.peak(), 6),
            baseline_peak=round(res.baseline_peak, 4), trigger_s=res.trigger_time(),
            braking_s=[b0, b1], peak_force_n=max(res.col("brake_applied_n")),
-           speed_lost_mps=round(res.speed_lost(), 4), zmp_sim_peak=want,
+           speed_lost_mps=round(res.speed_lost(), 4), zmp_sim_peak=round(want, 6),
+           zmp_sim_speed_lost_mps=round(want_lost, 4),
            brake_requests=res.brake_requests, zmpd_brake_frames=int(zs["brake"]))
     assert res.missing == 0
     check_braking(res, mass)
@@ -95,9 +97,14 @@ def test_brake_closed_loop_signed_then_attacks(zmpd_factory, iface, tmp_path):
     assert len(captured) == res.brake_requests == int(zs["brake"])
     # braking the outer front wheel lowers the peak, as much as it can
     assert res.peak() < res.baseline_peak - 0.05
-    if want is not None:
-        # zmpd decides on the observer's estimate and interpolated tables
-        assert res.peak() == pytest.approx(want, abs=0.005)
+    # zmpd decides on the observer's estimate and interpolated tables, with
+    # the request in effect held over the preview and its moment's response
+    # in the estimate, the simulation on the true state and exact rows:
+    # measured 3e-6 apart in the peak, 1e-4 m/s in the speed lost.  (Here
+    # the brake holds to the end; the release the held moment decides is
+    # checked in process: test_pipeline's brake closed loop.)
+    assert res.peak() == pytest.approx(want, abs=5e-4)
+    assert res.speed_lost() == pytest.approx(want_lost, abs=0.005)
 
     z = zmpd_factory("-H", HORIZON, "-c", cfg)
     signer, verifier = vehicle_side(tmp_path, codec)

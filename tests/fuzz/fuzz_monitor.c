@@ -51,6 +51,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (!ready) {
         zmpd_log_set_level(ZMPD_LOG_ERR);
         zmpd_config_default(&cfg);
+        /* the brake strategy's tables (its moment's too) serve both */
+        cfg.guard.strategy = ZMP_STRATEGY_BRAKE;
         if (zfix_tables(&cfg, ZMP_SRCDIR "/vehicles/gmc2500-1989.ini", &tables, "fuzz_monitor"))
             abort();
         ready = 1;

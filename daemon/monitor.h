@@ -63,9 +63,9 @@ typedef struct zmpd_monitor {
      * model has no moment) and superposed: x_est = obs.x + xm. */
     double xm[ZMP_NR_MAX];
     double x_est[ZMP_NR_MAX]; /* the reduced state the last sample decided on */
-    int limit_block;        /* ended by the duration limit: no new
-                               one until |preview| < warn */
-    zmpd_auth *auth;        /* NULL: classical frames (secoc off) */
+    int limit_block;          /* ended by the duration limit: no new
+                                 one until |preview| < warn */
+    zmpd_auth *auth;          /* NULL: classical frames (secoc off) */
     zmp_observer obs;
     zmp_guard guard;
     zmp_mpc mpc; /* strategy mpc: holds a generated solver */

@@ -14,13 +14,13 @@ typedef struct zmpd_tables {
     zmp_vehicle vehicle;
     zmp_table table; /* horizons 0, H/n, ..., H */
     zmp_observer_gains gains;
-    zmp_table mpc_table; /* mpc, brake+steer: discrete model at the MPC's step */
-    zmp_table mz_table;  /* brake, brake+steer: the yaw moment's part of table,
-                            its discrete model at the IMU period */
-    double imu_mz[ZMP_NM]; /* what the sensors read at once per N m of it */
+    zmp_table mpc_table;    /* mpc, brake+steer: discrete model at the MPC's step */
+    zmp_table mz_table;     /* brake, brake+steer: the yaw moment's part of table,
+                               its discrete model at the IMU period */
+    double imu_mz[ZMP_NM];  /* what the sensors read at once per N m of it */
     zmp_table mpc_mz_table; /* brake+steer: the moment's part of mpc_table */
-    int n_h;             /* number of horizons in the table */
-    double h_step;       /* s; 0 when H = 0 */
+    int n_h;                /* number of horizons in the table */
+    double h_step;          /* s; 0 when H = 0 */
     int built;
 } zmpd_tables;
 

@@ -13,15 +13,15 @@
 #include "sim_frames.h"
 
 typedef struct zloop_result {
-    double peak;       /* largest |yZMP now| of the vehicle */
-    double t_peak;     /* s */
-    double speed_lost; /* m/s, by the last sample */
-    double brake_peak; /* N, the largest force applied */
-    double t_brake;    /* s with a force applied */
-    double dev_peak;   /* rad, the largest |applied steering - driver's| */
-    int corrections;   /* samples with zmpd's steering applied */
+    double peak;        /* largest |yZMP now| of the vehicle */
+    double t_peak;      /* s */
+    double speed_lost;  /* m/s, by the last sample */
+    double brake_peak;  /* N, the largest force applied */
+    double t_brake;     /* s with a force applied */
+    double dev_peak;    /* rad, the largest |applied steering - driver's| */
+    int corrections;    /* samples with zmpd's steering applied */
     int brake_releases; /* ZMP_BRAKE_REQUEST frames with Active = 0 */
-    double t_trigger;  /* first INTERVENING status, s; -1: none */
+    double t_trigger;   /* first INTERVENING status, s; -1: none */
 } zloop_result;
 
 /* Runs c's manoeuvre (Eq. 26 from the trimmed state on c's bank, as

@@ -838,9 +838,9 @@ static void test_brake_preview_holds_the_moment(void **state)
     assert_int_equal(zmpd_monitor_init(&x->mon, &x->cfg, &x->tables, sink), 0);
     const zmp_table *tb = &x->tables.table;
     zmp_stepper st;
-    assert_int_equal(zmp_stepper_init(&st, &x->vehicle, ZMP_MODEL_ROLL, x->sim.dt, x->cfg.horizon,
-                                      x->sim.speed),
-                     ZMP_OK);
+    assert_int_equal(
+        zmp_stepper_init(&st, &x->vehicle, ZMP_MODEL_ROLL, x->sim.dt, x->cfg.horizon, x->sim.speed),
+        ZMP_OK);
     assert_int_equal(zmp_stepper_add_yaw_moment(&st), ZMP_OK);
     int braked = 0;
     double err = 0.0, part = 0.0;

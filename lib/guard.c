@@ -73,9 +73,9 @@ int zmp_guard_init(zmp_guard *g, const zmp_guard_config *c)
 {
     if (!g || !c || !(c->threshold > 0.0) || !(c->duration > 0.0) || !isfinite(c->warn) ||
         !isfinite(c->rest) || !(c->counter_amplitude >= 0.0) || c->strategy < ZMP_STRATEGY_NONE ||
-        c->strategy > ZMP_STRATEGY_BRAKE)
-        return ZMP_E_INVAL; /* BRAKE_STEER: the two-input MPC is not built */
-    if (c->strategy == ZMP_STRATEGY_BRAKE &&
+        c->strategy > ZMP_STRATEGY_BRAKE_STEER)
+        return ZMP_E_INVAL;
+    if ((c->strategy == ZMP_STRATEGY_BRAKE || c->strategy == ZMP_STRATEGY_BRAKE_STEER) &&
         (!(c->brake_force_max >= 0.0) || !isfinite(c->brake_force_max) || !(c->brake_tau > 0.0) ||
          !isfinite(c->brake_tau) || !(c->brake_duration > 0.0) || !isfinite(c->brake_duration)))
         return ZMP_E_INVAL;
@@ -83,6 +83,7 @@ int zmp_guard_init(zmp_guard *g, const zmp_guard_config *c)
     g->cfg = *c;
     g->t_trigger = -1.0;
     g->t_solve = -1.0;
+    g->mpc_brake_t0 = -1.0;
     g->state = ZMP_GUARD_DRIVER;
     return ZMP_OK;
 }
@@ -93,11 +94,15 @@ void zmp_guard_reset(zmp_guard *g)
     g->side = 0;
     g->t_solve = -1.0;
     g->brake_blocked = 0; /* the brake request drops at once */
+    g->mpc_force = 0.0;
+    g->mpc_brake_t0 = -1.0;
 }
 
 int zmp_guard_attach_mpc(zmp_guard *g, zmp_mpc *m)
 {
-    if (!g || !m || m->slot < 0 || g->cfg.strategy != ZMP_STRATEGY_MPC)
+    if (!g || !m || m->slot < 0 ||
+        !((g->cfg.strategy == ZMP_STRATEGY_MPC && !m->cfg.brake) ||
+          (g->cfg.strategy == ZMP_STRATEGY_BRAKE_STEER && m->cfg.brake)))
         return ZMP_E_INVAL;
     g->mpc = m;
     return ZMP_OK;
@@ -164,6 +169,17 @@ int zmp_guard_brake(const zmp_guard *g, const zmp_vehicle *v, double t, zmp_brak
         return ZMP_E_INVAL;
     const zmp_brake_request none = { 0.0, 0, 0.0, 0.0 };
     *out = none;
+    if (g->cfg.strategy == ZMP_STRATEGY_BRAKE_STEER) {
+        /* the MPC's signed force, held between its decisions */
+        const double f = g->state == ZMP_GUARD_MPC ? g->mpc_force : 0.0;
+        if (f == 0.0 || !isfinite(f))
+            return ZMP_OK;
+        out->force = fabs(f);
+        out->side = f > 0.0 ? 1 : -1;
+        out->mz = f * 0.5 * v->t_r;
+        out->ax = out->force / v->m;
+        return ZMP_OK;
+    }
     const double level = g->cfg.strategy == ZMP_STRATEGY_BRAKE ? brake_level(g, t) : 0.0;
     if (!(level > 0.0))
         return ZMP_OK;
@@ -237,7 +253,8 @@ static int step_out(const zmp_guard *g, double yp, int triggered, zmp_guard_out 
 int zmp_guard_step(zmp_guard *g, double t, double yp, double steer_now, zmp_guard_out *out)
 {
     if (!g || !out || !isfinite(t) || !isfinite(yp) || !isfinite(steer_now) ||
-        g->cfg.strategy == ZMP_STRATEGY_MPC) /* needs the state: step_input */
+        g->cfg.strategy == ZMP_STRATEGY_MPC ||
+        g->cfg.strategy == ZMP_STRATEGY_BRAKE_STEER) /* need the state: step_input */
         return ZMP_E_INVAL;
     const zmp_guard_config *c = &g->cfg;
     const int over = fabs(yp) >= c->threshold;
@@ -286,34 +303,52 @@ int zmp_guard_step(zmp_guard *g, double t, double yp, double steer_now, zmp_guar
     return step_out(g, yp, triggered, out);
 }
 
-/* MPC: a decision every period of the MPC, held in between; a take-over
- * (DRIVER -> MPC) counts as a correction and as the trigger. */
+/* MPC and BRAKE_STEER: a decision every period of the MPC, held in
+ * between; a take-over (DRIVER -> MPC) counts as a correction and as the
+ * trigger.  BRAKE_STEER's braking within one override is bounded by
+ * brake_duration: after it the MPC gets cap 0 and ramps the force down. */
 static int step_mpc(zmp_guard *g, double t, const zmp_guard_input *in, zmp_guard_out *out)
 {
+    const int bs = g->cfg.strategy == ZMP_STRATEGY_BRAKE_STEER;
     if (!g->mpc || !in->xr || !isfinite(t) || !isfinite(in->yp) || !isfinite(in->steer_now) ||
-        !isfinite(in->driver) || !isfinite(in->bank))
+        !isfinite(in->driver) || !isfinite(in->bank) || (bs && !isfinite(in->brake_now)))
         return ZMP_E_INVAL;
     const double period = g->mpc->cfg.period;
     int triggered = 0;
     if (g->t_solve < 0.0 || t >= g->t_solve + period * (1.0 - 1e-6) || t < g->t_solve) {
+        const int overriding = g->state == ZMP_GUARD_MPC;
         zmp_mpc_result r;
-        const int rc = zmp_mpc_step(g->mpc, in->xr, in->bank, in->steer_now, in->driver,
-                                    g->state == ZMP_GUARD_MPC, &r);
+        int rc;
+        if (bs) {
+            const int spent = overriding && g->mpc_brake_t0 >= 0.0 &&
+                              t >= g->mpc_brake_t0 + g->cfg.brake_duration;
+            const double cap = spent ? 0.0 : g->mpc->cfg.brake_force_max;
+            rc = zmp_mpc_step_brake(g->mpc, in->xr, in->bank, in->steer_now, in->driver,
+                                    in->brake_now, cap, overriding, &r);
+        } else {
+            rc = zmp_mpc_step(g->mpc, in->xr, in->bank, in->steer_now, in->driver, overriding, &r);
+        }
         if (rc != ZMP_OK)
             return rc;
         g->t_solve = t;
         g->mpc_last = r;
         if (r.status == ZMP_MPC_DRIVER) {
             g->state = ZMP_GUARD_DRIVER;
+            g->mpc_force = 0.0;
+            g->mpc_brake_t0 = -1.0;
         } else {
-            if (g->state != ZMP_GUARD_MPC) {
+            if (!overriding) {
                 triggered = 1;
                 g->corrections++;
                 if (g->t_trigger < 0.0)
                     g->t_trigger = t;
+                g->mpc_brake_t0 = -1.0;
             }
             g->state = ZMP_GUARD_MPC;
             g->mpc_delta = r.delta;
+            g->mpc_force = r.force;
+            if (r.force != 0.0 && g->mpc_brake_t0 < 0.0)
+                g->mpc_brake_t0 = t;
         }
     }
     out->triggered = triggered;
@@ -328,7 +363,7 @@ int zmp_guard_step_input(zmp_guard *g, double t, const zmp_guard_input *in, zmp_
 {
     if (!g || !in || !out)
         return ZMP_E_INVAL;
-    if (g->cfg.strategy == ZMP_STRATEGY_MPC)
+    if (g->cfg.strategy == ZMP_STRATEGY_MPC || g->cfg.strategy == ZMP_STRATEGY_BRAKE_STEER)
         return step_mpc(g, t, in, out);
     return zmp_guard_step(g, t, in->yp, in->steer_now, out);
 }

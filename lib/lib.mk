@@ -18,8 +18,11 @@ OSQP_STAMP := $(OSQP_GEN)/zmp_mpc_layout.h
 OSQP_NAMES := algebra_libs auxil csc_math csc_utils error kkt matrix osqp_api qdldl \
               qdldl_interface scaling util vector
 OSQP_SLOTS := 0 1 2 3
+# two families of workspaces: zmp_osqpN_ (strategy mpc) and zmp_osqpbN_
+# (brake+steer, two inputs), one per slot each
 OSQP_SRC := $(patsubst %,$(OSQP_GEN)/src/%.c,$(OSQP_NAMES)) \
-            $(patsubst %,$(OSQP_GEN)/zmp_osqp%_workspace.c,$(OSQP_SLOTS))
+            $(patsubst %,$(OSQP_GEN)/zmp_osqp%_workspace.c,$(OSQP_SLOTS)) \
+            $(patsubst %,$(OSQP_GEN)/zmp_osqpb%_workspace.c,$(OSQP_SLOTS))
 OSQP_OBJ := $(patsubst $(OSQP_GEN)/%.c,$(O)/obj/gen/osqp/%.o,$(OSQP_SRC))
 OSQP_INC := -I$(OSQP_GEN) -I$(OSQP_GEN)/inc/public
 OSQP_CFLAGS := -std=c11 $(SAN_FLAGS) $(OSQP_INC) -I$(OSQP_GEN)/inc/private -fvisibility=hidden

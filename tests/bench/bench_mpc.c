@@ -1,13 +1,18 @@
 /*
- * bench_mpc.c - cost of the MPC strategy per decision: the QPs that the
- * paper's grid asks of it, timed one by one.
+ * bench_mpc.c - cost of the MPC strategies per decision: the QPs that the
+ * paper's grid asks of mpc and of brake+steer (the two-input QP), timed one
+ * by one, in one run so that the two rows see the same machine.
  *
- * Each cell runs once through zmp_simulate with the MPC (horizon = the
+ * Each cell runs once through zmp_simulate with the strategy (horizon = the
  * given preview); the sink keeps the inputs of every decision (state,
- * steering in effect, driver's steering), which are then fed again, in the
- * same order and so with the same warm starts, to a fresh zmp_mpc_step and
- * timed with CLOCK_MONOTONIC.  Decisions that solve no QP (the driver's
- * input is safe) are timed apart: they are the cost of every other sample.
+ * steering in effect, driver's steering, the signed brake force in effect,
+ * the speed), which are then fed again, in the same order and so with the
+ * same warm starts, to a fresh guard and MPC (zmp_guard_step_input: the
+ * guard's brake-duration cap included) and timed with CLOCK_MONOTONIC.
+ * brake+steer's speed falls: its model is re-set (as the simulation does,
+ * when the speed moved 0.05 m/s) outside the timer.  Decisions that solve no
+ * QP (the driver's input is safe) are timed apart: they are the cost of
+ * every other sample.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <zmp.h>
@@ -22,7 +27,7 @@
 #define MAX_DEC 200000
 
 typedef struct decision {
-    double xr[ZMP_NR_MAX], steer, driver, bank;
+    double t, xr[ZMP_NR_MAX], steer, driver, brake_now, speed;
 } decision;
 
 typedef struct rec {
@@ -42,8 +47,11 @@ static int keep(void *ctx, const zmp_sim_sample *s)
     decision *d = &r->d[r->n++];
     for (int i = 0; i < r->nr; i++)
         d->xr[i] = s->x[r->idx[i]];
+    d->t = s->t;
     d->steer = s->steer;
     d->driver = zmp_profile_eval(&r->driver, s->t);
+    d->brake_now = s->brake_side * s->brake_force;
+    d->speed = s->speed;
     return 0;
 }
 
@@ -76,6 +84,100 @@ static double pct(double *v, long n, double p)
     return v[(long)fmin((double)(n - 1), floor(p * (double)n))];
 }
 
+typedef struct samples {
+    double *t_qp, *c_qp, *t_drv, *it;
+    long nq, nd, fallbacks, cells, refits;
+} samples;
+
+/* Every cell of the grid with strategy st and MPC config mc: simulated,
+ * then its decisions replayed and timed. */
+static int run(const zmp_vehicle *v, const zmp_mpc_config *mc, zmp_strategy st, double preview,
+               rec *r, samples *out)
+{
+    for (double A = -24; A <= -4 + 1e-9; A += 4) {
+        for (double f = 0.2; f <= 1.2 + 1e-9; f += 0.2) {
+            zmp_sim_config c;
+            zmp_sim_config_default(&c);
+            c.driver.amplitude = A * DEG;
+            c.driver.frequency = f;
+            c.strategy = st;
+            c.preview = preview;
+            c.mpc = mc;
+            r->driver = c.driver;
+            r->n = 0;
+            r->next = 0.0;
+            zmp_sim_summary s;
+            if (zmp_simulate(v, &c, keep, r, &s) != ZMP_OK)
+                return 1;
+            /* the same decisions again, timed */
+            zmp_guard_config gc;
+            zmp_guard_config_default(&gc);
+            gc.strategy = st;
+            gc.brake_duration = c.brake_duration;
+            zmp_guard g;
+            zmp_mpc mpc;
+            if (zmp_guard_init(&g, &gc) || zmp_mpc_init(&mpc, mc) ||
+                zmp_mpc_set_vehicle(&mpc, v, c.scn.kind, c.scn.speed) ||
+                zmp_guard_attach_mpc(&g, &mpc))
+                return 1;
+            for (long k = 0; k < r->n; k++) {
+                const decision *d = &r->d[k];
+                if (fabs(d->speed - mpc.speed) > 0.05) {
+                    if (zmp_mpc_set_vehicle(&mpc, v, c.scn.kind, d->speed))
+                        return 1;
+                    out->refits++;
+                }
+                const zmp_guard_input in = { 0.0,   d->steer,   d->driver,
+                                             d->xr, c.scn.bank, d->brake_now };
+                zmp_guard_out o;
+                const double t0 = now(), c0 = cpu();
+                const int rc = zmp_guard_step_input(&g, d->t, &in, &o);
+                const double dt = now() - t0, dc = cpu() - c0;
+                if (rc != ZMP_OK)
+                    return 1;
+                const zmp_mpc_result *res = &g.mpc_last;
+                if (res->iterations > 0) {
+                    out->it[out->nq] = res->iterations;
+                    out->c_qp[out->nq] = dc * 1e6;
+                    out->t_qp[out->nq++] = dt * 1e6;
+                } else {
+                    out->t_drv[out->nd++] = dt * 1e6;
+                }
+                out->fallbacks += res->status >= ZMP_MPC_INFEASIBLE;
+            }
+            zmp_mpc_release(&mpc);
+            out->cells++;
+        }
+    }
+    return 0;
+}
+
+static void report(const char *label, const zmp_mpc_config *mc, samples *s)
+{
+    const long nq = s->nq, nd = s->nd;
+    qsort(s->t_qp, (size_t)nq, sizeof *s->t_qp, cmp);
+    qsort(s->c_qp, (size_t)nq, sizeof *s->c_qp, cmp);
+    qsort(s->t_drv, (size_t)nd, sizeof *s->t_drv, cmp);
+    qsort(s->it, (size_t)nq, sizeof *s->it, cmp);
+    printf("%s (%d steps of %g s = %.2f s horizon, y_max %g; QP of %d variables, %d "
+           "constraints%s)\n",
+           label, mc->horizon, mc->dt, mc->horizon * mc->dt, mc->y_max,
+           (mc->brake ? 2 : 1) * ZMP_MPC_N, (mc->brake ? 5 : 3) * ZMP_MPC_N + 1,
+           mc->brake ? ", rho_brake from the defaults" : "");
+    printf("  %ld cells of the paper's grid (-24:-4:4 deg x 0.2:1.2:0.2 Hz), %ld decisions, "
+           "%ld model re-sets (falling speed, untimed)\n",
+           s->cells, nq + nd, s->refits);
+    printf(
+        "  QP solves: %ld, wall us per solve median %.1f, p99 %.1f, max %.1f (goal p99 < 1000)\n",
+        nq, pct(s->t_qp, nq, 0.5), pct(s->t_qp, nq, 0.99), nq ? s->t_qp[nq - 1] : NAN);
+    printf("    thread CPU us per solve median %.1f, p99 %.1f, max %.1f\n", pct(s->c_qp, nq, 0.5),
+           pct(s->c_qp, nq, 0.99), nq ? s->c_qp[nq - 1] : NAN);
+    printf("    iterations median %.0f, p99 %.0f, max %.0f; fallbacks %ld\n", pct(s->it, nq, 0.5),
+           pct(s->it, nq, 0.99), nq ? s->it[nq - 1] : NAN, s->fallbacks);
+    printf("  decisions without a QP (driver safe): %ld, us median %.2f, p99 %.2f\n", nd,
+           pct(s->t_drv, nd, 0.5), pct(s->t_drv, nd, 0.99));
+}
+
 int main(int argc, char **argv)
 {
     const char *path = argc > 1 ? argv[1] : "vehicles/gmc2500-1989.ini";
@@ -86,85 +188,45 @@ int main(int argc, char **argv)
         fprintf(stderr, "%s\n", e.message);
         return 1;
     }
-    zmp_mpc_config mc;
+    zmp_mpc_config mc, mcb;
     zmp_mpc_config_default(&mc);
     mc.horizon = (int)lround(preview / mc.dt);
+    mcb = mc;
+    mcb.brake = 1;
+    zmp_guard_config gd;
+    zmp_guard_config_default(&gd);
+    if (zmp_brake_force_cap(&v, &mcb.brake_force_max))
+        return 1;
+    mcb.brake_rate = mcb.brake_force_max / gd.brake_tau;
     rec r;
     memset(&r, 0, sizeof r);
     r.d = malloc(sizeof *r.d * MAX_DEC);
-    double *t_qp = malloc(sizeof(double) * MAX_DEC), *t_drv = malloc(sizeof(double) * MAX_DEC);
-    double *c_qp = malloc(sizeof(double) * MAX_DEC);
-    int *iters = malloc(sizeof(int) * MAX_DEC);
-    if (!r.d || !t_qp || !t_drv || !iters || !c_qp)
+    samples s[2];
+    for (int i = 0; i < 2; i++) {
+        memset(&s[i], 0, sizeof s[i]);
+        s[i].t_qp = malloc(sizeof(double) * MAX_DEC);
+        s[i].c_qp = malloc(sizeof(double) * MAX_DEC);
+        s[i].t_drv = malloc(sizeof(double) * MAX_DEC);
+        s[i].it = malloc(sizeof(double) * MAX_DEC);
+        if (!s[i].t_qp || !s[i].c_qp || !s[i].t_drv || !s[i].it)
+            return 1;
+    }
+    if (!r.d)
         return 1;
     zmp_model_reduced_index(ZMP_MODEL_ROLL, r.idx, &r.nr);
     r.period = mc.period;
-    long nq = 0, nd = 0, fallbacks = 0, cells = 0;
-    for (double A = -24; A <= -4 + 1e-9; A += 4) {
-        for (double f = 0.2; f <= 1.2 + 1e-9; f += 0.2) {
-            zmp_sim_config c;
-            zmp_sim_config_default(&c);
-            c.driver.amplitude = A * DEG;
-            c.driver.frequency = f;
-            c.strategy = ZMP_STRATEGY_MPC;
-            c.preview = preview;
-            c.mpc = &mc;
-            r.driver = c.driver;
-            r.n = 0;
-            r.next = 0.0;
-            zmp_sim_summary s;
-            if (zmp_simulate(&v, &c, keep, &r, &s) != ZMP_OK)
-                return 1;
-            /* the same decisions again, timed */
-            zmp_mpc mpc;
-            if (zmp_mpc_init(&mpc, &mc) || zmp_mpc_set_vehicle(&mpc, &v, c.scn.kind, c.scn.speed))
-                return 1;
-            int over = 0;
-            for (long k = 0; k < r.n; k++) {
-                zmp_mpc_result res;
-                const double t0 = now(), c0 = cpu();
-                zmp_mpc_step(&mpc, r.d[k].xr, c.scn.bank, r.d[k].steer, r.d[k].driver, over, &res);
-                const double dt = now() - t0, dc = cpu() - c0;
-                over = res.status != ZMP_MPC_DRIVER;
-                if (res.iterations > 0) {
-                    iters[nq] = res.iterations;
-                    c_qp[nq] = dc * 1e6;
-                    t_qp[nq++] = dt * 1e6;
-                } else {
-                    t_drv[nd++] = dt * 1e6;
-                }
-                fallbacks += res.status >= ZMP_MPC_INFEASIBLE;
-            }
-            zmp_mpc_release(&mpc);
-            cells++;
-        }
+    if (run(&v, &mc, ZMP_STRATEGY_MPC, preview, &r, &s[0]) ||
+        run(&v, &mcb, ZMP_STRATEGY_BRAKE_STEER, preview, &r, &s[1]))
+        return 1;
+    printf("%s\n", v.name);
+    report("MPC strategy mpc", &mc, &s[0]);
+    report("MPC strategy brake+steer", &mcb, &s[1]);
+    for (int i = 0; i < 2; i++) {
+        free(s[i].t_qp);
+        free(s[i].c_qp);
+        free(s[i].t_drv);
+        free(s[i].it);
     }
-    double *it = malloc(sizeof(double) * (size_t)(nq ? nq : 1));
-    for (long k = 0; k < nq; k++)
-        it[k] = iters[k];
-    qsort(t_qp, (size_t)nq, sizeof *t_qp, cmp);
-    qsort(c_qp, (size_t)nq, sizeof *c_qp, cmp);
-    qsort(t_drv, (size_t)nd, sizeof *t_drv, cmp);
-    qsort(it, (size_t)nq, sizeof *it, cmp);
-    printf("MPC strategy (%s, %d steps of %g s = %.2f s horizon, y_max %g; QP of %d variables, "
-           "%d constraints)\n",
-           v.name, mc.horizon, mc.dt, mc.horizon * mc.dt, mc.y_max, ZMP_MPC_N, 3 * ZMP_MPC_N + 1);
-    printf("  %ld cells of the paper's grid (-24:-4:4 deg x 0.2:1.2:0.2 Hz), %ld decisions\n",
-           cells, nq + nd);
-    printf(
-        "  QP solves: %ld, wall us per solve median %.1f, p99 %.1f, max %.1f (goal p99 < 1000)\n",
-        nq, pct(t_qp, nq, 0.5), pct(t_qp, nq, 0.99), nq ? t_qp[nq - 1] : NAN);
-    printf("    thread CPU us per solve median %.1f, p99 %.1f, max %.1f\n", pct(c_qp, nq, 0.5),
-           pct(c_qp, nq, 0.99), nq ? c_qp[nq - 1] : NAN);
-    printf("    iterations median %.0f, p99 %.0f, max %.0f; fallbacks %ld\n", pct(it, nq, 0.5),
-           pct(it, nq, 0.99), nq ? it[nq - 1] : NAN, fallbacks);
-    printf("  decisions without a QP (driver safe): %ld, us median %.2f, p99 %.2f\n", nd,
-           pct(t_drv, nd, 0.5), pct(t_drv, nd, 0.99));
-    free(it);
     free(r.d);
-    free(t_qp);
-    free(t_drv);
-    free(c_qp);
-    free(iters);
     return 0;
 }

@@ -373,19 +373,19 @@ START_TEST(brake_none_for_steering_strategies_and_bad_configs)
     zmp_guard_config c;
     zmp_guard_config_default(&c);
     ck_assert(c.brake_force_max == 0.0 && c.brake_tau > 0.0 && c.brake_duration > 0.0);
-    c.strategy = ZMP_STRATEGY_BRAKE_STEER; /* the two-input MPC is not built */
+    c.strategy = (zmp_strategy)(ZMP_STRATEGY_BRAKE_STEER + 1);
     ck_assert_int_eq(zmp_guard_init(&g, &c), ZMP_E_INVAL);
-    c.strategy = ZMP_STRATEGY_BRAKE;
     const double bad[] = { 0.0, -1.0, NAN, INFINITY };
-    for (int i = 0; i < 4; i++) {
+    for (int i = 0; i < 8; i++) { /* brake's actuator, and brake+steer's */
+        c.strategy = i < 4 ? ZMP_STRATEGY_BRAKE : ZMP_STRATEGY_BRAKE_STEER;
         zmp_guard_config b = c;
-        b.brake_tau = bad[i];
+        b.brake_tau = bad[i % 4];
         ck_assert_int_eq(zmp_guard_init(&g, &b), ZMP_E_INVAL);
         b = c;
-        b.brake_duration = bad[i];
+        b.brake_duration = bad[i % 4];
         ck_assert_int_eq(zmp_guard_init(&g, &b), ZMP_E_INVAL);
         b = c;
-        b.brake_force_max = i ? bad[i] : -0.5;
+        b.brake_force_max = i % 4 ? bad[i % 4] : -0.5;
         ck_assert_int_eq(zmp_guard_init(&g, &b), ZMP_E_INVAL);
     }
     ck_assert_int_eq(zmp_guard_init(&g, &c), ZMP_OK);
@@ -414,6 +414,118 @@ START_TEST(strategy_names_one_table)
 }
 END_TEST
 
+/* ---- brake+steer: the two-input MPC behind the guard ---------------------- */
+static void brake_steer_mpc(const zmp_vehicle *v, zmp_mpc *m)
+{
+    zmp_mpc_config c = brake_steer_config(v, 1e-3);
+    c.max_rate = 1e-9; /* the steering cannot help: the brake must */
+    ck_assert_int_eq(zmp_mpc_init(m, &c), ZMP_OK);
+    ck_assert_int_eq(zmp_mpc_set_vehicle(m, v, ZMP_MODEL_ROLL, 26.8), ZMP_OK);
+}
+
+START_TEST(brake_steer_attach_and_refusals)
+{
+    const zmp_vehicle v = gmc();
+    zmp_guard_config c;
+    zmp_guard_config_default(&c);
+    c.strategy = ZMP_STRATEGY_BRAKE_STEER;
+    zmp_guard g, gm;
+    ck_assert_int_eq(zmp_guard_init(&g, &c), ZMP_OK);
+    c.brake_tau = 0.0; /* its brake settings are checked as for brake */
+    ck_assert_int_eq(zmp_guard_init(&gm, &c), ZMP_E_INVAL);
+    zmp_guard_config_default(&c);
+    c.strategy = ZMP_STRATEGY_MPC;
+    ck_assert_int_eq(zmp_guard_init(&gm, &c), ZMP_OK);
+    zmp_mpc mb, ms;
+    brake_steer_mpc(&v, &mb);
+    zmp_mpc_config sc;
+    zmp_mpc_config_default(&sc);
+    ck_assert_int_eq(zmp_mpc_init(&ms, &sc), ZMP_OK);
+    /* each strategy takes its own family of MPC */
+    ck_assert_int_eq(zmp_guard_attach_mpc(&g, &ms), ZMP_E_INVAL);
+    ck_assert_int_eq(zmp_guard_attach_mpc(&gm, &mb), ZMP_E_INVAL);
+    ck_assert_int_eq(zmp_guard_attach_mpc(&g, &mb), ZMP_OK);
+    ck_assert_int_eq(zmp_guard_attach_mpc(&gm, &ms), ZMP_OK);
+    zmp_guard_out o;
+    ck_assert_int_eq(zmp_guard_step(&g, 0.0, 1.2, 0.0, &o), ZMP_E_INVAL); /* needs the state */
+    const double x[4] = { 0 };
+    const zmp_guard_input bad = { 0.0, 0.0, 0.0, x, 0.0, NAN };
+    ck_assert_int_eq(zmp_guard_step_input(&g, 0.0, &bad, &o), ZMP_E_INVAL);
+    /* nothing braked yet: no request */
+    zmp_brake_request r;
+    ck_assert_int_eq(zmp_guard_brake(&g, &v, 0.0, &r), ZMP_OK);
+    ck_assert(r.force == 0.0 && r.side == 0 && r.mz == 0.0);
+    zmp_mpc_release(&mb);
+    zmp_mpc_release(&ms);
+}
+END_TEST
+
+START_TEST(brake_steer_builds_up_and_ramps_down_after_its_duration)
+{
+    /* A threat the steering cannot answer (its rate ~0): the guard takes
+     * over, the MPC's signed force builds up at most at its rate per
+     * decision, the request is that force (side, mz = f T_r/2, ax = |f|/m),
+     * and after brake_duration of braking the cap is 0: the force ramps
+     * down at the full rate to 0 while the override goes on. */
+    const zmp_vehicle v = gmc();
+    zmp_mpc m;
+    brake_steer_mpc(&v, &m);
+    zmp_guard_config c;
+    zmp_guard_config_default(&c);
+    c.strategy = ZMP_STRATEGY_BRAKE_STEER;
+    c.brake_duration = 0.2;
+    zmp_guard g;
+    ck_assert_int_eq(zmp_guard_init(&g, &c), ZMP_OK);
+    ck_assert_int_eq(zmp_guard_attach_mpc(&g, &m), ZMP_OK);
+    const double fs = m.cfg.brake_rate * m.cfg.period;
+    double x[4], drv, prev = 0.0, peak = 0.0;
+    steady_turn(&v, 26.8, 0.97, x, &drv); /* yZMP +0.97: brake the wheel at +y */
+    int took_over = 0, fell_back = 0, up = 1, zero_at = -1;
+    for (int i = 0; i < 80; i++) {
+        const double t = 0.01 * i;
+        zmp_brake_request r;
+        ck_assert_int_eq(zmp_guard_brake(&g, &v, t, &r), ZMP_OK);
+        const double f = r.side * r.force; /* the force in effect, fed back */
+        ck_assert_double_eq_tol(r.mz, f * 0.5 * v.t_r, 1e-9);
+        ck_assert_double_eq_tol(r.ax, fabs(f) / v.m, 1e-12);
+        const zmp_guard_input in = { 0.97, zmp_guard_command(&g, t, drv), drv, x, 0.0, f };
+        zmp_guard_out o;
+        ck_assert_int_eq(zmp_guard_step_input(&g, t, &in, &o), ZMP_OK);
+        took_over += o.triggered;
+        fell_back += o.infeasible;
+        ck_assert_int_eq(o.state, ZMP_GUARD_MPC);
+        ck_assert(o.active);
+        const double fn = g.mpc_force;
+        ck_assert_double_le(fabs(fn - f), fs * (1 + 1e-12));
+        ck_assert_double_le(fabs(fn), m.cfg.brake_force_max);
+        if (t < c.brake_duration - 1e-9) {
+            ck_assert_double_ge(fn, 0.0); /* toward the side that lowers it */
+        } else {
+            if (up)
+                peak = prev;
+            up = 0;
+            ck_assert_double_le(fabs(fn), fmax(fabs(f) - fs, 0.0) + 1e-9); /* ramp down */
+            if (fn == 0.0 && zero_at < 0)
+                zero_at = i;
+        }
+        prev = fn;
+    }
+    ck_assert_int_eq(took_over, 1);
+    ck_assert_int_gt(fell_back, 0); /* at first the build-up cannot keep up */
+    ck_assert_double_gt(peak, 0.5 * m.cfg.brake_force_max);
+    /* down from the peak at the full rate: ceil(peak / fs) decisions */
+    ck_assert_int_ge(zero_at, 20);
+    ck_assert_int_le(zero_at, 20 + (int)ceil(peak / fs) + 1);
+    ck_assert_double_eq(g.mpc_force, 0.0);
+    zmp_guard_reset(&g);
+    zmp_brake_request r;
+    ck_assert_int_eq(zmp_guard_brake(&g, &v, 1.0, &r), ZMP_OK);
+    ck_assert_double_eq(r.force, 0.0);
+    ck_assert_double_eq(g.mpc_brake_t0, -1.0);
+    zmp_mpc_release(&m);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("guard");
@@ -435,6 +547,8 @@ int main(void)
     tcase_add_test(g, brake_reapplied_continuously_and_default_cap);
     tcase_add_test(g, brake_none_for_steering_strategies_and_bad_configs);
     tcase_add_test(g, strategy_names_one_table);
+    tcase_add_test(g, brake_steer_attach_and_refusals);
+    tcase_add_test(g, brake_steer_builds_up_and_ramps_down_after_its_duration);
     suite_add_tcase(s, g);
     return run_suite(s);
 }

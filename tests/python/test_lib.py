@@ -129,3 +129,36 @@ def test_guard_binding_triggers_on_threshold():
     out = g.step(0.01, -1.05, -0.1)
     assert out.triggered == 1 and out.active == 1
     assert g.g.t_trigger == pytest.approx(0.01)
+
+
+def test_brake_steer_through_the_binding():
+    """brake+steer through lib.py's mirrors: a steady turn whose yZMP is
+    above y_max, the steering held (no rate): the MPC brakes the wheel at +y
+    for a positive threat, the request's moment is f T_r/2."""
+    v = z.load_vehicle()
+    m = z.build_model(v, 26.8)
+    x1 = z.steady_state(m, 0.01, 0.0)
+    y1 = z.rows_eval(z.preview_rows(m, 0.0), x1, (0.01, 0.0)) / m.half_track
+    steer = 0.97 / y1 * 0.01                    # yZMP +0.97
+    x = z.steady_state(m, steer, 0.0)
+    xr = [x[z.X_V], x[z.X_R], x[z.X_PHIDOT], x[z.X_PHI]]
+    cap = z.brake_force_cap(v)
+    assert 8.0e3 < cap < 8.2e3
+    cfg = z.mpc_config(brake=1, rho_brake=1e-3, brake_force_max=cap, brake_rate=cap / 0.12,
+                       max_rate=1e-9)
+    gc = z.GuardLogic.default_config()
+    gc.strategy = z.STRATEGY_BRAKE_STEER
+    g = z.GuardLogic(gc)
+    g.attach_mpc(v, 26.8, cfg)
+    try:
+        f = 0.0
+        for k in range(10):
+            out = g.step_input(0.01 * k, 0.97, steer, steer, xr, 0.0, brake_now=f)
+            assert out.active == 1
+            r = g.brake(v, 0.01 * k)
+            assert r.side == 1 and r.mz == pytest.approx(r.force * v.t_r / 2)
+            assert r.force - f <= cap / 0.12 * 0.01 * (1 + 1e-9)
+            f = r.side * r.force
+        assert g.g.mpc_last.force == pytest.approx(f) and f > 0.5 * cap
+    finally:
+        g.release()

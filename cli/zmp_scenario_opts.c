@@ -94,6 +94,20 @@ int cli_mpc_opt(const char *cmd, int o, zmp_strategy *alt, zmp_mpc_config *mc, z
         if (cli_number(cmd, "--mpc-rho", optarg, &mc->rho))
             return 2;
         return mc->rho >= 0.0 && mc->rho < 1e6 ? 1 : cli_usage_error(cmd, "--mpc-rho must be >= 0");
+    case OPT_MPC_MAX_ANGLE:
+        if (cli_number(cmd, "--mpc-max-angle", optarg, &mc->max_angle))
+            return 2;
+        mc->max_angle *= CLI_DEG;
+        return mc->max_angle > 0.0 && mc->max_angle <= 90.0 * CLI_DEG
+                   ? 1
+                   : cli_usage_error(cmd, "--mpc-max-angle is in (0, 90] degrees");
+    case OPT_MPC_MAX_RATE:
+        if (cli_number(cmd, "--mpc-max-rate", optarg, &mc->max_rate))
+            return 2;
+        mc->max_rate *= CLI_DEG;
+        return mc->max_rate > 0.0 && mc->max_rate <= 5000.0 * CLI_DEG
+                   ? 1
+                   : cli_usage_error(cmd, "--mpc-max-rate is in (0, 5000] degrees/s");
     case OPT_RHO_BRAKE:
         if (cli_number(cmd, "--rho-brake", optarg, &mc->rho_brake))
             return 2;

@@ -40,7 +40,9 @@ enum {
     OPT_BRAKE_FORCE,
     OPT_BRAKE_TAU,
     OPT_BRAKE_DURATION,
-    OPT_RHO_BRAKE
+    OPT_RHO_BRAKE,
+    OPT_MPC_MAX_ANGLE,
+    OPT_MPC_MAX_RATE
 };
 
 /* Options common to all three. */
@@ -93,8 +95,10 @@ int cli_scen_build(const char *cmd, const cli_scen_opts *o, double speed, zmp_sc
         { "brake-force", required_argument, 0, OPT_BRAKE_FORCE },                                  \
         { "brake-tau", required_argument, 0, OPT_BRAKE_TAU },                                      \
         { "brake-duration", required_argument, 0, OPT_BRAKE_DURATION },                            \
+        { "rho-brake", required_argument, 0, OPT_RHO_BRAKE },                                      \
+        { "mpc-max-angle", required_argument, 0, OPT_MPC_MAX_ANGLE },                              \
     {                                                                                              \
-        "rho-brake", required_argument, 0, OPT_RHO_BRAKE                                           \
+        "mpc-max-rate", required_argument, 0, OPT_MPC_MAX_RATE                                     \
     }
 
 #define MPC_HELP                                                                                   \
@@ -105,6 +109,10 @@ int cli_scen_build(const char *cmd, const cli_scen_opts *o, double speed, zmp_sc
     "                     variable; instead of the maneuver's correction\n"                        \
     "  --y-max Y          MPC, brake+steer: bound on |normalised yZMP| (default 0.9)\n"            \
     "  --mpc-rho R        MPC, brake+steer: weight of the steering rate (default 1)\n"             \
+    "  --mpc-max-angle DEG  MPC, brake+steer: the steering actuator's road-wheel angle\n"          \
+    "                     (default 35; zmpd: its [limits] max_angle, in rad)\n"                    \
+    "  --mpc-max-rate DEG/S  MPC, brake+steer: its road-wheel rate (default 42.35, NHTSA's\n"      \
+    "                     720 deg/s at the handwheel over 17:1; zmpd: max_rate, rad/s)\n"          \
     "  --rho-brake W      brake+steer: weight of (brake force in kN)^2 against\n"                  \
     "                     (steering deviation in deg)^2 (default: the library's)\n"                \
     "  --brake-force N    brake, brake+steer: force limit on the braked wheel, N\n"                \

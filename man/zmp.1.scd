@@ -45,10 +45,12 @@ CSV (or text); messages and summaries go to standard error.
 	yzmp_preview, state. Manoeuvre 1 and 2 are the paper's evasive input
 	(Eq. 26) with correction #1 (Eq. 27) or #2 (Eq. 28); fishhook and
 	sine-dwell the NHTSA and FMVSS 126 inputs with correction #1.
-	*--strategy mpc* [*--y-max* _Y_] [*--mpc-rho* _R_] [*--mpc-driver* live|held]
+	*--strategy mpc* [*--y-max* _Y_] [*--mpc-rho* _R_] [*--mpc-driver* live|held] [*--mpc-max-angle* _DEG_] [*--mpc-max-rate* _DEG/S_]
 	corrects with the least intrusive steering instead (a QP over the
 	horizon, its horizon the preview in 0.02 s steps); *held* targets the
-	driver's steering before the take-over, as *zmpd*(8) does.
+	driver's steering before the take-over, as *zmpd*(8) does. The
+	steering actuator's road-wheel angle and rate default to 35 degrees
+	and 42.35 degrees/s (NHTSA's 720 degrees/s at the handwheel over 17:1).
 	*--strategy brake* [*--brake-force* _N_] [*--brake-tau* _S_] [*--brake-duration* _S_]
 	brakes the outer front wheel instead, as roll
 	stability control does (its yaw moment and deceleration as inputs of

@@ -44,6 +44,8 @@ bad=(
   "sim --vehicle $V --input $OUT/series.csv --strategy brake+steer --format min-preview|--format"
   "sweep --vehicle $V --maneuver 1 --amplitude 1 --frequency 0.5 --strategy brake --rho-brake 0.123|--rho-brake"
   "sweep --vehicle $V --maneuver 1 --amplitude 1 --frequency 0.5 --strategy brake+steer --brake-force -1|--brake-force"
+  "sim --vehicle $V --maneuver 1 --strategy mpc --mpc-max-rate 0|--mpc-max-rate"
+  "sweep --vehicle $V --maneuver 1 --amplitude 1 --frequency 0.5 --strategy brake+steer --mpc-max-angle 100|--mpc-max-angle"
   "sweep --vehicle $V --maneuver 1 --amplitude 1 --frequency 0.5 --brake-tau 0.2|--brake-tau"
   "peaks --vehicle $V --maneuver 1 --max-preview -1|--max-preview"
   "table --vehicle $V --speeds 5:1e308:1e-300|--speeds"

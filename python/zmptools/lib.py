@@ -40,6 +40,8 @@ STRATEGY_BRAKE, STRATEGY_BRAKE_STEER = 5, 6
 GUARD_DRIVER, GUARD_RETURNING, GUARD_COUNTERING, GUARD_HOLD = 0, 1, 2, 3
 GUARD_MPC, GUARD_BRAKING, GUARD_BRAKE_RELEASE = 4, 5, 6
 INITIAL_ZERO, INITIAL_TRIM = 0, 1
+SPEED_MIN = 1.0   # m/s, ZMP_SPEED_MIN: the model's floor (a braked run holds there)
+MPC_SPEED_TOL = 0.05   # m/s: a simulation's MPC model follows the speed past this (lib/sim.c)
 
 _D = ctypes.c_double
 _I = ctypes.c_int
@@ -247,6 +249,8 @@ def lib() -> ctypes.CDLL:
         "zmp_profile_eval": (_D, [P(Profile), _D]),
         "zmp_profile_end": (_D, [P(Profile)]),
         "zmp_halfcos": (_D, [_D, _D, _D, _D, _D]),
+        "zmp_strategy_name": (ctypes.c_char_p, [_I]),
+        "zmp_strategy_parse": (_I, [ctypes.c_char_p, P(_I)]),
         "zmp_guard_config_default": (None, [P(GuardConfig)]),
         "zmp_guard_init": (_I, [P(Guard), P(GuardConfig)]),
         "zmp_guard_command": (_D, [P(Guard), _D, _D]),
@@ -426,6 +430,22 @@ def profile_end(p: Profile) -> float:
     return float(lib().zmp_profile_end(ctypes.byref(p)))
 
 
+def strategy_names() -> list[str]:
+    """The library's one table of strategy names (zmp_strategy_name), by code."""
+    names: list[str] = []
+    while (n := lib().zmp_strategy_name(len(names)).decode()) != "?":
+        names.append(n)
+    return names
+
+
+def strategy_parse(name: str) -> int:
+    """The strategy of a name every command line and config file takes
+    (zmp_strategy_parse); ZmpError for a name the library does not know."""
+    out = _I()
+    _check(lib().zmp_strategy_parse(name.encode(), ctypes.byref(out)), f"strategy '{name}'")
+    return out.value
+
+
 class GuardLogic:
     """The shared intervention logic (zmp_guard_*), for tools that need the
     library's decision outside zmp_simulate."""
@@ -474,6 +494,11 @@ class GuardLogic:
         _check(L.zmp_mpc_set_vehicle(self.mpc, ctypes.byref(v), kind, speed),
                "zmp_mpc_set_vehicle")
         _check(L.zmp_guard_attach_mpc(ctypes.byref(self.g), self.mpc), "zmp_guard_attach_mpc")
+
+    def set_mpc_speed(self, v: Vehicle, speed: float, kind: int = MODEL_ROLL) -> None:
+        """The attached MPC's model at another speed (zmp_mpc_set_vehicle)."""
+        _check(lib().zmp_mpc_set_vehicle(self.mpc, ctypes.byref(v), kind, speed),
+               "zmp_mpc_set_vehicle")
 
     def release(self) -> None:
         if getattr(self, "mpc", None) is not None:

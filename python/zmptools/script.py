@@ -16,6 +16,7 @@ Every bad input is one line `file:line: key: what` and exit 2.
 from __future__ import annotations
 
 import argparse
+import ctypes
 import math
 import re
 import sys
@@ -44,9 +45,10 @@ G = 9.80665
 # unit suffix -> factor to SI (angles rad, speeds m/s); pct is a slope
 UNITS = {"deg": math.pi / 180.0, "rad": 1.0, "s": 1.0, "hz": 1.0, "kmh": 1 / 3.6,
          "mps": 1.0, "mps2": 1.0, "g": G, "m": 1.0, "pct": None,
-         "deg_s": math.pi / 180.0, "rad_s": 1.0}
+         "deg_s": math.pi / 180.0, "rad_s": 1.0, "n": 1.0, "kn": 1000.0}
 ANGLE = ("deg", "rad")
 ANGLE_OR_SLOPE = ("deg", "rad", "pct")
+FORCE = ("n", "kn")
 
 
 class ScriptError(Exception):
@@ -174,6 +176,23 @@ class Table:
         assert scale is not None   # only pct has none, handled above
         return v * scale
 
+    def number(self, name: str, lo: float, hi: float, open_ends: bool = False) -> float | None:
+        """A dimensionless number (a weight, a normalised bound): a bare key,
+        within [lo, hi], or (lo, hi) with open_ends."""
+        if name not in self.data:
+            return None
+        self.used.add(name)
+        v = self.data[name]
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            self.fail(name, f"{v!r} is not a number")
+        v = float(v)
+        if not math.isfinite(v):
+            self.fail(name, f"{v} is not a finite number")
+        if not (lo < v < hi if open_ends else lo <= v <= hi):
+            self.fail(name, f"{v:g} outside " + (f"({lo:g}, {hi:g})" if open_ends
+                                                 else f"{lo:g}..{hi:g}"))
+        return v
+
     def key_of(self, name: str, units: Sequence[str]) -> str:
         """The key a quantity was given under (for a range message)."""
         return next((f"{name}_{u}" for u in units if f"{name}_{u}" in self.data), name)
@@ -252,37 +271,147 @@ class Segment:
     line: int = 0
 
 
+# the guard's actuator and MPC settings: which strategies take them
+BRAKING = ("brake", "brake+steer")
+PLANNING = ("mpc", "brake+steer")
+BRAKE_FORCE_MAX = 60000.0      # N: zmpd's [guard] brake_force_max range
+MPC_DT = 0.02                  # s: zmp_mpc_config's prediction step (the CLI's horizon rule)
+MPC_N = 40                     # ZMP_MPC_N: the generated solver's steps
+
+
 @dataclass
 class Guard:
+    """The script's [guard]: the strategy (a name of the library's table)
+    and, where the strategy takes them, the brake actuator (None: the
+    library's default; brake_force 0 is the vehicle's cap) and the MPC's
+    weights, as `zmp sim`'s --brake-force/--brake-tau/--brake-duration,
+    --y-max/--mpc-rho and --rho-brake."""
     strategy: str = "return"
     preview: float = 0.4
     duration: float = 0.5 / 0.55
     counter_amplitude: float = 0.0
     latch: bool = True
+    brake_force: float | None = None     # N
+    brake_tau: float | None = None       # s
+    brake_duration: float | None = None  # s
+    y_max: float | None = None
+    rho: float | None = None
+    rho_brake: float | None = None
+    # "file:line" of each key given, for a refusal after load (zmpd_ini)
+    where: dict[str, str] = field(default_factory=dict, repr=False)
 
     def strategy_code(self) -> int:
-        return {"none": z.STRATEGY_NONE, "return": z.STRATEGY_RETURN,
-                "counter": z.STRATEGY_COUNTER, "counter-only": 3}[self.strategy]
+        return z.strategy_parse(self.strategy)
 
     def sim_args(self) -> list[str]:
         """The same guard for `zmp sim --input`."""
-        return ["--strategy", self.strategy, "--preview", repr(self.preview),
-                "--correction-duration", repr(self.duration),
-                "--counter-amplitude", repr(math.degrees(self.counter_amplitude)),
-                "--latch", "1" if self.latch else "0"]
+        out = ["--strategy", self.strategy, "--preview", repr(self.preview),
+               "--correction-duration", repr(self.duration),
+               "--counter-amplitude", repr(math.degrees(self.counter_amplitude)),
+               "--latch", "1" if self.latch else "0"]
+        for opt, v in (("--brake-force", self.brake_force), ("--brake-tau", self.brake_tau),
+                       ("--brake-duration", self.brake_duration), ("--y-max", self.y_max),
+                       ("--mpc-rho", self.rho), ("--rho-brake", self.rho_brake)):
+            if v is not None:
+                out += [opt, repr(v)]
+        return out
 
     def zmpd_ini(self, extra: str = "") -> str:
-        """The same guard for zmpd (strategy counter-only has no zmpd name)."""
+        """The same guard for zmpd (strategy counter-only has no zmpd name).
+        zmpd's MPC has no weights to set: a script that sets them is refused
+        (ScriptError) rather than run by zmpd with others."""
+        for key, v in (("y_max", self.y_max), ("rho", self.rho), ("rho_brake", self.rho_brake)):
+            if v is not None:
+                raise ScriptError(f"{self.where.get(key, 'script')}: guard.{key}: zmpd has no "
+                                  f"setting for it (its MPC plans with the library's default); "
+                                  f"drop it to play the script in zmpd")
         strat = {"counter-only": "counter"}.get(self.strategy, self.strategy)
+        brake = "".join(f"{k} = {v!r}\n" for k, v in (
+            ("brake_force_max", self.brake_force), ("brake_tau", self.brake_tau),
+            ("brake_duration", self.brake_duration)) if v is not None)
         return (f"[zmpd]\nstrategy = {strat}\nhorizon = {self.preview!r}\n{extra}"
                 f"[guard]\nlatch = {1 if self.latch else 0}\nduration = {self.duration!r}\n"
-                f"counter_amplitude = {self.counter_amplitude!r}\nclock = samples\n")
+                f"counter_amplitude = {self.counter_amplitude!r}\nclock = samples\n{brake}")
+
+    def mpc_config(self) -> "z.MpcConfig":
+        """The MPC of strategy mpc as `zmp sim --strategy mpc` builds it:
+        the library's defaults, horizon = the preview in its steps."""
+        kw: dict[str, float] = {"horizon": max(1, round(self.preview / MPC_DT))}
+        if self.y_max is not None:
+            kw["y_max"] = self.y_max
+        if self.rho is not None:
+            kw["rho"] = self.rho
+        return z.mpc_config(**kw)
 
     def config(self, dt: float, initial: int = z.INITIAL_ZERO) -> "z.SeriesConfig":
-        return z.series_config(dt=dt, preview=self.preview, strategy=self.strategy_code(),
-                               duration=self.duration,
-                               counter_amplitude=self.counter_amplitude,
-                               latch=1 if self.latch else 0, initial=initial)
+        c = z.series_config(dt=dt, preview=self.preview, strategy=self.strategy_code(),
+                            duration=self.duration,
+                            counter_amplitude=self.counter_amplitude,
+                            latch=1 if self.latch else 0, initial=initial)
+        g = c.guard
+        if self.strategy in BRAKING:
+            d = z.GuardLogic.default_config()
+            g.warn = d.warn / d.threshold * g.threshold   # the CLI's: the brake's hysteresis
+            for f, v in (("brake_force_max", self.brake_force), ("brake_tau", self.brake_tau),
+                         ("brake_duration", self.brake_duration)):
+                if v is not None:
+                    setattr(g, f, v)
+        if self.strategy == "mpc":
+            c.mpc = ctypes.pointer(self.mpc_config())   # the pointer keeps it alive
+        return c
+
+
+def _guard_table(gt: Table, g: Guard) -> None:
+    """[guard]: the strategy by the library's own names, each actuator or
+    MPC key only where its strategy uses it, every range as `zmp sim` and
+    zmpd take it."""
+    g.where = {k: f"{gt.ctx.file}:{gt.ctx.lines.of(gt.path + (k,))}" for k in gt.data}
+    names = z.strategy_names()
+    g.strategy = gt.text("strategy", names, default=g.strategy)
+    try:   # a name in the table that this libzmp's guard does not run yet
+        gc = z.GuardLogic.default_config()
+        gc.strategy = z.strategy_parse(g.strategy)
+        z.GuardLogic(gc)
+    except z.ZmpError:
+        gt.fail("strategy", f"'{g.strategy}' is not built in this libzmp (zmp_guard_init "
+                            f"refuses it)")
+    g.preview = gt.qty("preview", ("s",), default=g.preview, nonneg=True)
+    g.duration = gt.qty("correction_duration", ("s",), default=g.duration, positive=True)
+    g.counter_amplitude = abs(gt.qty("counter_amplitude", ANGLE, default=g.counter_amplitude))
+    g.latch = gt.flag("latch", g.latch)
+    if g.preview > 2.55:
+        gt.fail("preview_s", "beyond zmpd's 2.55 s")
+
+    def only(keys: Sequence[tuple[str, Sequence[str]]], strategies: Sequence[str]) -> bool:
+        """Whether any of these keys is given; one the strategy does not take is refused."""
+        given = [gt.key_of(k, u) for k, u in keys if gt.has(k, u)]
+        if given and g.strategy not in strategies:
+            gt.fail(given[0], f"only with strategy {' or '.join(strategies)} "
+                              f"(this one is {g.strategy})")
+        return bool(given)
+
+    if only((("brake_force", FORCE), ("brake_tau", ("s",)), ("brake_duration", ("s",))),
+            BRAKING):
+        g.brake_force = gt.qty("brake_force", FORCE, nonneg=True)
+        if g.brake_force is not None and g.brake_force > BRAKE_FORCE_MAX:
+            gt.fail(gt.key_of("brake_force", FORCE),
+                    f"{g.brake_force:g} N beyond zmpd's {BRAKE_FORCE_MAX:g} N (0: the vehicle's cap)")
+        for name, lo, hi in (("brake_tau", 0.01, 2.0), ("brake_duration", 0.01, 60.0)):
+            v = gt.qty(name, ("s",))
+            if v is not None and not lo <= v <= hi:
+                gt.fail(f"{name}_s", f"{v:g} s outside {lo:g}..{hi:g} s (zmpd's range)")
+            setattr(g, name, v)
+    if only((("y_max", ()), ("rho", ())), PLANNING):
+        g.y_max = gt.number("y_max", 0.0, 10.0, open_ends=True)
+        g.rho = gt.number("rho", 0.0, 1e6)
+    if only((("rho_brake", ()),), ("brake+steer",)):
+        g.rho_brake = gt.number("rho_brake", 0.0, 1e6)
+    if g.strategy in PLANNING:
+        h = round(g.preview / MPC_DT)
+        if not 1 <= h <= MPC_N:
+            gt.fail("preview_s", f"the MPC's horizon is {MPC_DT:g} to {MPC_N * MPC_DT:g} s "
+                                 f"(steps of {MPC_DT:g} s)")
+    gt.done()
 
 
 @dataclass
@@ -511,16 +640,7 @@ def load(path: str | Path) -> Script:
     g = Guard()
     gt = top.sub("guard")
     if gt is not None:
-        g.strategy = gt.text("strategy", ("none", "return", "counter", "counter-only"),
-                             default=g.strategy)
-        g.preview = gt.qty("preview", ("s",), default=g.preview, nonneg=True)
-        g.duration = gt.qty("correction_duration", ("s",), default=g.duration, positive=True)
-        g.counter_amplitude = abs(gt.qty("counter_amplitude", ANGLE,
-                                         default=g.counter_amplitude))
-        g.latch = gt.flag("latch", g.latch)
-        if g.preview > 2.55:
-            gt.fail("preview_s", "beyond zmpd's 2.55 s")
-        gt.done()
+        _guard_table(gt, g)
 
     segs_raw = top.raw("segment")
     if segs_raw is None:
@@ -749,43 +869,71 @@ class LoopRun:
 def closed_loop(s: Script, correction: bool = True) -> LoopRun:
     """The script on the library's model with the driver in the loop and,
     with correction, the library's guard (the decision zmpd makes): the
-    driver keeps steering during a correction and takes over after it."""
+    driver keeps steering during a correction and takes over after it.
+    Braking (brake, brake+steer) adds the request's yaw moment through the
+    moment model and takes a_x dt off the speed each sample, on top of the
+    script's own profile, as zmp_simulate_series does; the MPC (mpc,
+    brake+steer) plans from the state with the driver's steering held at
+    its value before each take-over, as zmpd holds it."""
     from .driver import Pose
     player = Player(s)
     st = z.Stepper(s.vehicle, s.dt, s.guard.preview, s.speed0)
     gc = s.guard.config(s.dt).guard
     if not correction:
         gc.strategy = z.STRATEGY_NONE
-    guard = z.GuardLogic(gc)
-    x = [0.0] * st.nx
     trim = trim_steer(s)
+    x = [0.0] * st.nx
     if s.initial == "trim":
         x = z.trim(z.build_model(s.vehicle, s.speed0), s.bank0)[0]
         gc.rest = trim
-        guard = z.GuardLogic(gc)
+    guard = z.GuardLogic(gc)
+    braking = gc.strategy in (z.STRATEGY_BRAKE, z.STRATEGY_BRAKE_STEER)
+    if braking:
+        st.add_yaw_moment()
+    planning = gc.strategy in (z.STRATEGY_MPC, z.STRATEGY_BRAKE_STEER)
+    if planning:
+        guard.attach_mpc(s.vehicle, s.speed0, s.guard.mpc_config())
+    mpc_speed, held, lost = s.speed0, 0.0, 0.0
     pose = Pose(0.0, 0.0, 0.0)
     player.observe(pose)
     out = LoopRun()
-    for k in range(s.ticks()):
-        t = k * s.dt
-        d, speed, bank = player.inputs(k)
-        d += trim
-        st.set_speed(speed)
-        steer = guard.command(t, d)
-        yn, yp = st.yzmp(x, (steer, bank))
-        go = guard.step(t, yp, steer)
-        if player.driver is not None and steer != d:
-            player.driver.hands_on(steer)
-        if out.t_trigger < 0 and go.triggered:
-            out.t_trigger = t
-        err = player.driver.path_error(pose) if player.driver is not None else float("nan")
-        out.rows.append({"t": t, "driver": d, "steer": steer, "speed": speed, "bank": bank,
-                         "yzmp": yn, "yzmp_preview": yp, "state": go.state,
-                         "X": pose.X, "Y": pose.Y, "psi": pose.psi, "path_error": err})
-        xn = st.step(x, (steer, bank))
-        pose = pose.advance(x, speed, s.dt)
-        x = xn
-        player.observe(pose)
+    try:
+        for k in range(s.ticks()):
+            t = k * s.dt
+            d, speed, bank = player.inputs(k)
+            d += trim
+            # a brake that would stop the vehicle holds it at the model's floor
+            U = max(speed - lost, z.SPEED_MIN) if lost > 0 else speed
+            st.set_speed(U)
+            steer = guard.command(t, d)
+            u = (steer, bank)
+            br = guard.brake(s.vehicle, t) if braking else z.BrakeRequest()
+            yn, yp = st.yzmp_mz(x, u, br.mz) if braking else st.yzmp(x, u)
+            if planning:
+                if abs(U - mpc_speed) > z.MPC_SPEED_TOL:
+                    guard.set_mpc_speed(s.vehicle, U)
+                    mpc_speed = U
+                if guard.g.state != z.GUARD_MPC:
+                    held = steer
+                go = guard.step_input(t, yp, steer, held, x[z.X_V:z.X_PHI + 1], bank)
+            else:
+                go = guard.step(t, yp, steer)
+            if player.driver is not None and steer != d:
+                player.driver.hands_on(steer)
+            if out.t_trigger < 0 and go.triggered:
+                out.t_trigger = t
+            err = player.driver.path_error(pose) if player.driver is not None else float("nan")
+            out.rows.append({"t": t, "driver": d, "steer": steer, "speed": U, "bank": bank,
+                             "yzmp": yn, "yzmp_preview": yp, "state": go.state,
+                             "brake_force": br.force, "X": pose.X, "Y": pose.Y,
+                             "psi": pose.psi, "path_error": err})
+            xn = st.step_mz(x, u, br.mz) if braking else st.step(x, u)
+            pose = pose.advance(x, U, s.dt)
+            x = xn
+            player.observe(pose)
+            lost += br.ax * s.dt   # U(t) = U0 - integral of a_x
+    finally:
+        guard.release()
     return out
 
 
@@ -797,11 +945,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("-o", "--output", default="-", help="CSV to write (default stdout)")
     ap.add_argument("--sim-args", action="store_true",
                     help="print the zmp sim options of the script's guard instead")
+    ap.add_argument("--zmpd-config", action="store_true",
+                    help="print the script's guard as zmpd.ini sections ([zmpd], [guard]) instead")
     a = ap.parse_args(argv)
     try:
         s = load(a.script)
         if a.sim_args:
             print(" ".join(s.guard.sim_args() + (["--initial", "trim"] if s.initial == "trim" else [])))
+            return 0
+        if a.zmpd_config:
+            sys.stdout.write(s.guard.zmpd_ini())
             return 0
         rows = compile_series(s)
     except ScriptError as e:

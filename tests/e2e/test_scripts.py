@@ -67,6 +67,11 @@ def test_script_in_closed_loop_with_zmpd(path, zmpd_factory, iface, tmp_path):
     if lib_on.peak() < 0.95:
         assert res.peak() < 1.0
     assert res.baseline_peak == pytest.approx(lib_off.peak(), abs=1e-12)
+    if res.brakes_applied:
+        # a series has no column for the brake's yaw moment: the trace of a
+        # braked run replays the steering and speed only, not the vehicle
+        assert s.guard.strategy in S.BRAKING
+        return
     replay_trace(res, tmp_path, s.name)
 
 

@@ -233,6 +233,25 @@ def test_script_compare_through_the_command_line(capsys):
     assert r["corrected"]["mb_min_load"] > mb.LIFT_FRACTION
 
 
+def test_mpc_script_on_both_models(tmp_path, capsys):
+    """zmp-validate --script with a script's MPC (strategy mpc, its y_max):
+    the multibody vehicle decides with the script's MPC every step, its model
+    following the speed, and keeps its tires loaded where the driver alone
+    lifts one."""
+    import json
+    from zmptools.validate import main
+    text = (ROOT / "scenarios" / "fishhook.toml").read_text()
+    text = text[:text.index("[guard]")] + '[guard]\nstrategy = "mpc"\npreview_s = 0.4\n' \
+        'y_max = 0.8\n\n' + text[text.index("[[segment]]"):]
+    p = tmp_path / "fishhook-mpc.toml"
+    p.write_text(text)
+    assert main(["--vehicle", str(VANAGON), "--script", str(p), "--format", "json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["uncorrected"]["mb_t_lift"] >= 0
+    assert r["corrected"]["lin_peak"] < 0.8 + 0.01 and r["corrected"]["mb_t_lift"] < 0
+    assert r["corrected"]["mb_min_load"] > mb.LIFT_FRACTION
+
+
 def test_brake_on_both_models(vehicle, runner):
     """zmp-validate brake on one cell: the linear model's preview for
     braking, then the multibody vehicle braked by the same guard at it.  The

@@ -46,6 +46,7 @@ class MbRunner:
         self.rows_now = z.preview_rows(self.model, 0.0)
         self._rows: dict[float, z.Rows] = {}
         self.inv_ht = 1.0 / self.model.half_track
+        self._mpc_speed = speed   # the speed of the attached MPC's model
 
     def rows(self, T: float) -> z.Rows:
         key = round(T, 6)
@@ -89,6 +90,7 @@ class MbRunner:
             # the MPC decides every sample of this loop, horizon = preview
             g.attach_mpc(self.v, self.speed, z.mpc_config(
                 horizon=max(1, round(preview / MPC_STEP)), period=dt, **self.mpc_kw))
+            self._mpc_speed = self.speed
 
         def drive(k: int) -> tuple[float, float, float]:
             return z.profile_eval(prof, k * dt), self.speed, self.bank
@@ -107,14 +109,24 @@ class MbRunner:
                                             record=False)
 
     def run_series(self, series: Sequence[tuple[float, float, float]], guard_cfg: z.GuardConfig,
-                   preview: float, record: bool = True) -> MbResult:
+                   preview: float, record: bool = True,
+                   mpc: z.MpcConfig | None = None) -> MbResult:
         """The multibody vehicle playing a sampled series [(steer, speed,
         bank)] under the library's guard: its speed hold follows each
         sample's speed, its road-plane gravity each sample's bank, and the
-        preview rows are the linear model's at that speed."""
+        preview rows are the linear model's at that speed.  Strategy mpc:
+        the MPC of mpc decides every step, at the parameter set's steering
+        rate limit, its model following the speed."""
         self.stepper = z.Stepper(self.v, self.dt, preview, series[0][1])
+        g = z.GuardLogic(guard_cfg)
+        if guard_cfg.strategy == z.STRATEGY_MPC:
+            mc = mpc if mpc is not None else z.mpc_config(
+                horizon=max(1, round(preview / MPC_STEP)))
+            mc.period, mc.max_rate = self.dt, self.params.steering.v_max
+            g.attach_mpc(self.v, series[0][1], mc)
+            self._mpc_speed = series[0][1]
         return self._loop(lambda k: series[min(k, len(series) - 1)], len(series),
-                          z.GuardLogic(guard_cfg), preview, False, record, None, 0.5)
+                          g, preview, False, record, None, 0.5)
 
     def _loop(self, drive: Callable[[int], tuple[float, float, float]], n: int, g: z.GuardLogic,
               preview: float, stop_at_lift: bool, record: bool,
@@ -149,7 +161,9 @@ class MbRunner:
                 brake_rows.set_speed(max(veh.x[mb.S_U], 1.0))
                 yl, yp = brake_rows.yzmp_mz(xl, u, br.mz)
             if getattr(g, "mpc", None) is not None:
-                # the MPC's model is the run's one speed (run(), not run_series)
+                if abs(speed - self._mpc_speed) > z.MPC_SPEED_TOL:   # a series' speed
+                    g.set_mpc_speed(self.v, speed)
+                    self._mpc_speed = speed
                 driver, driver_next = drive(k)[0], drive(k + 1)[0]
                 out = g.step_input(t, yp, steer, driver, xl[1:5], bank)
                 res.dev_peak = max(res.dev_peak, abs(g.command(t + dt, driver_next) - driver_next))

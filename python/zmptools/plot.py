@@ -5,10 +5,14 @@ It reads whichever it is given and tells them apart by their content:
   - a CAN log of the bus (candump -L .log, or .asc/.blf/... by extension),
     decoded with cantools from zmp.dbc: the vehicle's STEERING, IMU and
     IMU_ATTITUDE frames and zmpd's ZMP_STATUS and ZMP_CORRECTION;
-  - a `zmp sim` CSV (t_s, steer_rad, yzmp_now, yzmp_preview, guard state);
+  - a `zmp sim` CSV (t_s, steer_rad, yzmp_now, yzmp_preview, guard state;
+    with --strategy brake also speed_mps, brake_force_n);
   - a `zmp-plant` CSV (the closed loop, with the plant's own yZMP and roll).
 Each panel is drawn from what the input has; a panel with nothing to show is
-left out.  Give a second run to overlay it (e.g. the uncorrected one)."""
+left out.  A run that brakes (zmp sim --strategy brake, the plant as brake
+ECU, ZMP_BRAKE_REQUEST on the bus) gets a braking panel: the brake force
+and the speed it costs.  Give a second run to overlay it (e.g. the
+uncorrected one)."""
 from __future__ import annotations
 
 import argparse
@@ -21,7 +25,12 @@ from typing import Any, Callable, Sequence
 from . import cli
 
 ZMPD_STATES = ("OK", "WARNING", "INTERVENING", "DEGRADED")
-GUARD_STATES = ("DRIVER", "RETURNING", "COUNTERING", "HOLD")
+# zmp_guard_state by code, as zmp sim prints them; the first four are
+# always drawn, the others when a run reaches them
+GUARD_STATES = ("DRIVER", "RETURNING", "COUNTERING", "HOLD", "MPC", "BRAKING", "BRAKE_RELEASE")
+# the brake force of a run: zmp sim's request in effect, the plant's applied
+# force and zmpd's request (plant CSV, bus log)
+BRAKE_SERIES = ("brake_force_n", "brake_applied_n", "brake_request_n")
 DEG = 180.0 / math.pi
 
 
@@ -107,7 +116,8 @@ LOG_SIGNALS = {("STEERING", "RoadWheelAngle"): "steer_rad",
                ("IMU_ATTITUDE", "RollAngle"): "phi",
                ("IMU", "RollRate"): "phidot",
                ("IMU", "LatAccel"): "lat_accel",
-               ("VEHICLE_SPEED", "Speed"): "V_x"}
+               ("VEHICLE_SPEED", "Speed"): "V_x",
+               ("ZMP_BRAKE_REQUEST", "BrakeForce"): "brake_request_n"}
 
 
 def read_log(path: str) -> Run:
@@ -184,9 +194,51 @@ def panels_for(runs: list[tuple[str, Run]]) -> list[str]:
         out.append("yzmp")
     if have("state"):
         out.append("state")
+    if any(brakes(r) for _, r in runs):
+        out.append("brake")
     if have("phi", "phidot"):
         out.append("roll")
     return out
+
+
+def speed_of(run: Run) -> str | None:
+    """The series with the vehicle's speed: a CSV's speed_mps, the bus's
+    VEHICLE_SPEED."""
+    return next((n for n in ("speed_mps", "V_x") if run.has(n)), None)
+
+
+def brakes(run: Run) -> bool:
+    """A run that brakes: zmp sim's brake columns (--strategy brake), or a
+    plant's or the bus's brake force that is not zero throughout."""
+    if run.kind == "sim" and run.has("brake_force_n"):
+        return True
+    return any(run.has(n) and any(v for v in run.series[n][1]) for n in BRAKE_SERIES[1:])
+
+
+def brake_panel(a: Any, runs: list[tuple[str, Run]], colors: Sequence[str]) -> None:
+    """The brake force (kN, left axis) and the speed (m/s, right axis) of
+    every run: the intervention and what it costs."""
+    sp = a.twinx()
+    for i, (label, r) in enumerate(runs):
+        c = colors[i % len(colors)]
+        for n, ls, what in (("brake_force_n", "-", "brake force"),
+                            ("brake_applied_n", "-", "brake force applied"),
+                            ("brake_request_n", ":", "zmpd's brake request")):
+            if r.has(n) and (n == "brake_force_n" or any(r.series[n][1])):
+                t, v = r.series[n]
+                a.plot(t, [x / 1000.0 for x in v], color=c, ls=ls, lw=1.4 if ls == "-" else 1.0,
+                       label=f"{what}, {label}")
+        n = speed_of(r)
+        if n is not None:
+            t, v = r.series[n]
+            sp.plot(t, v, color=c, ls="--", lw=1.0,
+                    label=f"speed, {label} (lost {v[0] - v[-1]:.2f} m/s)")
+    a.set_ylabel("brake force (kN)")
+    a.set_ylim(bottom=0.0)
+    sp.set_ylabel("speed (m/s)")
+    lines = a.get_legend_handles_labels()
+    more = sp.get_legend_handles_labels()
+    a.legend(lines[0] + more[0], lines[1] + more[1], loc="best", fontsize=8)
 
 
 def plot(runs: list[tuple[str, Run]], out: str, title: str = "") -> list[str]:
@@ -198,7 +250,7 @@ def plot(runs: list[tuple[str, Run]], out: str, title: str = "") -> list[str]:
     names = panels_for(runs)
     if not names:
         raise ValueError("nothing to plot: no steering, yZMP, state or roll in the input")
-    ratios = {"steer": 2, "yzmp": 3, "state": 1, "roll": 2}
+    ratios = {"steer": 2, "yzmp": 3, "state": 1, "brake": 2, "roll": 2}
     fig, axes = plt.subplots(len(names), 1, figsize=(9, 2.5 * len(names) + 0.5), sharex=True,
                              gridspec_kw={"height_ratios": [ratios[n] for n in names]},
                              squeeze=False)
@@ -214,7 +266,8 @@ def plot(runs: list[tuple[str, Run]], out: str, title: str = "") -> list[str]:
     if "steer" in ax:
         a = ax["steer"]
         for i, (label, r) in enumerate(runs):
-            line(a, r, "steer_rad", DEG, color=colors[i % 3], label=f"road-wheel angle, {label}")
+            line(a, r, "steer_rad", DEG, color=colors[i % 3], label=f"road-wheel angle, {label}",
+                 zorder=3 if i == 0 else 2)
         line(a, main, "driver_rad", DEG, color="k", ls=":", lw=1, label="driver's input (Eq. 26)")
         if main.has("corr_request_rad") and main.has("corr_active"):
             on = dict(zip(*main.series["corr_active"]))
@@ -240,6 +293,9 @@ def plot(runs: list[tuple[str, Run]], out: str, title: str = "") -> list[str]:
         line(a, main, "yzmp_preview", color="C1", ls="--", lw=1.2, label=f"previewed yZMP from {who}{horizon}")
         line(a, main, "yzmp_now", color="C7" if main.has("yzmp_plant") else "C0", lw=0.9 if main.has("yzmp_plant") else 1.6,
              label=f"current yZMP from {who}")
+        for i, (label, r) in enumerate(runs[1:], 1):   # a second zmp sim run: its own yZMP
+            if not r.has("yzmp_plant"):
+                line(a, r, "yzmp_now", color=colors[i % 3], lw=1.0, label=f"current yZMP, {label}")
         for y in (1.0, -1.0):
             a.axhline(y, color="k", lw=1, ls="-.")
         a.text(main.t_range()[1], 1.02, "wheel lift", ha="right", va="bottom", fontsize=8)
@@ -251,9 +307,16 @@ def plot(runs: list[tuple[str, Run]], out: str, title: str = "") -> list[str]:
         a = ax["state"]
         t, s = main.series["state"] if main.has("state") else ([], [])
         a.step(t, s, "C4", where="post")
-        a.set_yticks(range(len(main.state_names)), main.state_names, fontsize=8)
-        a.set_ylim(-0.4, len(main.state_names) - 0.6)
+        shown = main.state_names
+        if main.state_names is GUARD_STATES:   # the strategies' own states when reached
+            top = max((int(v) for v in s if v == v), default=0)
+            shown = GUARD_STATES[:max(4, top + 1)]
+        a.set_yticks(range(len(shown)), shown, fontsize=8)
+        a.set_ylim(-0.4, len(shown) - 0.6)
         a.set_ylabel("zmpd" if main.kind != "sim" else "guard")
+
+    if "brake" in ax:
+        brake_panel(ax["brake"], runs, colors)
 
     if "roll" in ax:
         a = ax["roll"]

@@ -228,9 +228,9 @@ def brake_panel(a: Any, runs: list[tuple[str, Run]], colors: Sequence[str]) -> N
                 t, v = r.series[n]
                 a.plot(t, [x / 1000.0 for x in v], color=c, ls=ls, lw=1.4 if ls == "-" else 1.0,
                        label=f"{what}, {label}")
-        n = speed_of(r)
-        if n is not None:
-            t, v = r.series[n]
+        speed = speed_of(r)
+        if speed is not None:
+            t, v = r.series[speed]
             sp.plot(t, v, color=c, ls="--", lw=1.0,
                     label=f"speed, {label} (lost {v[0] - v[-1]:.2f} m/s)")
     a.set_ylabel("brake force (kN)")

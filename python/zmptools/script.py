@@ -159,13 +159,7 @@ class Table:
                 self.fail(name, "missing (" + " or ".join(f"{name}_{u}" for u in units) + ")")
             return default
         key = f"{name}_{found[0]}"
-        self.used.add(key)
-        v = self.data[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            self.fail(key, f"{v!r} is not a number")
-        v = float(v)
-        if not math.isfinite(v):
-            self.fail(key, f"{v} is not a finite number")
+        v = self._finite(key)
         if positive and not v > 0:
             self.fail(key, f"{v:g} must be positive")
         if nonneg and v < 0:
@@ -176,18 +170,23 @@ class Table:
         assert scale is not None   # only pct has none, handled above
         return v * scale
 
+    def _finite(self, key: str) -> float:
+        """The key's value, used: a finite number, else a failure."""
+        self.used.add(key)
+        v = self.data[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            self.fail(key, f"{v!r} is not a number")
+        v = float(v)
+        if not math.isfinite(v):
+            self.fail(key, f"{v} is not a finite number")
+        return v
+
     def number(self, name: str, lo: float, hi: float, open_ends: bool = False) -> float | None:
         """A dimensionless number (a weight, a normalised bound): a bare key,
         within [lo, hi], or (lo, hi) with open_ends."""
         if name not in self.data:
             return None
-        self.used.add(name)
-        v = self.data[name]
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            self.fail(name, f"{v!r} is not a number")
-        v = float(v)
-        if not math.isfinite(v):
-            self.fail(name, f"{v} is not a finite number")
+        v = self._finite(name)
         if not (lo < v < hi if open_ends else lo <= v <= hi):
             self.fail(name, f"{v:g} outside " + (f"({lo:g}, {hi:g})" if open_ends
                                                  else f"{lo:g}..{hi:g}"))

@@ -332,14 +332,26 @@ class Guard:
                 f"[guard]\nlatch = {1 if self.latch else 0}\nduration = {self.duration!r}\n"
                 f"counter_amplitude = {self.counter_amplitude!r}\nclock = samples\n{brake}")
 
-    def mpc_config(self) -> "z.MpcConfig":
-        """The MPC of strategy mpc as `zmp sim --strategy mpc` builds it:
-        the library's defaults, horizon = the preview in its steps."""
+    def mpc_config(self, v: z.Vehicle | None = None) -> "z.MpcConfig":
+        """The MPC of strategy mpc or brake+steer as `zmp sim --strategy`
+        builds it: the library's defaults, horizon = the preview in its
+        steps; brake+steer with the brake as a decision variable, its force
+        limit and rate left 0 for zmp_simulate_series to fill from the
+        guard's actuator, or with v filled here as it fills them (the force
+        limit, else the vehicle's cap; the rate that reaches it in one tau)."""
         kw: dict[str, float] = {"horizon": max(1, round(self.preview / MPC_DT))}
         if self.y_max is not None:
             kw["y_max"] = self.y_max
         if self.rho is not None:
             kw["rho"] = self.rho
+        if self.strategy == "brake+steer":
+            kw["brake"] = 1
+            if self.rho_brake is not None:
+                kw["rho_brake"] = self.rho_brake
+            if v is not None:
+                cap = self.brake_force or z.brake_force_cap(v)
+                tau = self.brake_tau or z.GuardLogic.default_config().brake_tau
+                kw["brake_force_max"], kw["brake_rate"] = cap, cap / tau
         return z.mpc_config(**kw)
 
     def config(self, dt: float, initial: int = z.INITIAL_ZERO) -> "z.SeriesConfig":
@@ -348,14 +360,15 @@ class Guard:
                             counter_amplitude=self.counter_amplitude,
                             latch=1 if self.latch else 0, initial=initial)
         g = c.guard
-        if self.strategy in BRAKING:
+        if self.strategy == "brake":
             d = z.GuardLogic.default_config()
             g.warn = d.warn / d.threshold * g.threshold   # the CLI's: the brake's hysteresis
+        if self.strategy in BRAKING:
             for f, v in (("brake_force_max", self.brake_force), ("brake_tau", self.brake_tau),
                          ("brake_duration", self.brake_duration)):
                 if v is not None:
                     setattr(g, f, v)
-        if self.strategy == "mpc":
+        if self.strategy in PLANNING:
             c.mpc = ctypes.pointer(self.mpc_config())   # the pointer keeps it alive
         return c
 
@@ -891,7 +904,7 @@ def closed_loop(s: Script, correction: bool = True) -> LoopRun:
         st.add_yaw_moment()
     planning = gc.strategy in (z.STRATEGY_MPC, z.STRATEGY_BRAKE_STEER)
     if planning:
-        guard.attach_mpc(s.vehicle, s.speed0, s.guard.mpc_config())
+        guard.attach_mpc(s.vehicle, s.speed0, s.guard.mpc_config(s.vehicle))
     mpc_speed, held, lost = s.speed0, 0.0, 0.0
     pose = Pose(0.0, 0.0, 0.0)
     player.observe(pose)
@@ -914,7 +927,9 @@ def closed_loop(s: Script, correction: bool = True) -> LoopRun:
                     mpc_speed = U
                 if guard.g.state != z.GUARD_MPC:
                     held = steer
-                go = guard.step_input(t, yp, steer, held, x[z.X_V:z.X_PHI + 1], bank)
+                # brake+steer plans from the signed force in effect (side +1: f > 0)
+                go = guard.step_input(t, yp, steer, held, x[z.X_V:z.X_PHI + 1], bank,
+                                      br.side * br.force)
             else:
                 go = guard.step(t, yp, steer)
             if player.driver is not None and steer != d:

@@ -81,7 +81,11 @@ def test_zmpd_statuses_are_zmp_sims(path, tmp_path):
         # sample within 0.005 of a threshold may come out on the other side
         if min(abs(abs(sim[k][3]) - warn), abs(abs(sim[k][3]) - thr)) > 0.005:
             assert zs[k]["State"] == want, (k, zs[k], sim[k])
-    for z, s in zip(zs[CONVERGED_TICKS:], sim[CONVERGED_TICKS:]):
+    # zmpd's yZMP adds the moment of the brake request it holds (the
+    # library's preview does the same), which the open-loop log never
+    # answers: a braking script's values agree up to its first trigger
+    end = first + 1 if scn.script.guard.strategy in S.BRAKING else len(sim)
+    for z, s in zip(zs[CONVERGED_TICKS:end], sim[CONVERGED_TICKS:end]):
         assert z["YzmpNow"] == pytest.approx(s[2], abs=0.005)
         assert z["YzmpPreview"] == pytest.approx(s[3], abs=0.005)
 

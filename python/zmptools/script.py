@@ -270,11 +270,16 @@ class Segment:
     line: int = 0
 
 
+def mpc_steps(preview: float) -> int:
+    """The MPC horizon in steps for a preview, as the CLI's lround (half
+    away from zero: 0.33 s is 17 steps, where round() would give 16)."""
+    return int(math.floor(preview / z.mpc_config().dt + 0.5))
+
+
 # the guard's actuator and MPC settings: which strategies take them
 BRAKING = ("brake", "brake+steer")
 PLANNING = ("mpc", "brake+steer")
 BRAKE_FORCE_MAX = 60000.0      # N: zmpd's [guard] brake_force_max range
-MPC_DT = 0.02                  # s: zmp_mpc_config's prediction step (the CLI's horizon rule)
 MPC_N = 40                     # ZMP_MPC_N: the generated solver's steps
 
 
@@ -339,7 +344,7 @@ class Guard:
         limit and rate left 0 for zmp_simulate_series to fill from the
         guard's actuator, or with v filled here as it fills them (the force
         limit, else the vehicle's cap; the rate that reaches it in one tau)."""
-        kw: dict[str, float] = {"horizon": max(1, round(self.preview / MPC_DT))}
+        kw: dict[str, float] = {"horizon": max(1, mpc_steps(self.preview))}
         if self.y_max is not None:
             kw["y_max"] = self.y_max
         if self.rho is not None:
@@ -419,10 +424,11 @@ def _guard_table(gt: Table, g: Guard) -> None:
     if only((("rho_brake", ()),), ("brake+steer",)):
         g.rho_brake = gt.number("rho_brake", 0.0, 1e6)
     if g.strategy in PLANNING:
-        h = round(g.preview / MPC_DT)
+        h = mpc_steps(g.preview)
+        dt = z.mpc_config().dt
         if not 1 <= h <= MPC_N:
-            gt.fail("preview_s", f"the MPC's horizon is {MPC_DT:g} to {MPC_N * MPC_DT:g} s "
-                                 f"(steps of {MPC_DT:g} s)")
+            gt.fail("preview_s", f"the MPC's horizon is {dt:g} to {MPC_N * dt:g} s "
+                                 f"(steps of {dt:g} s)")
     gt.done()
 
 

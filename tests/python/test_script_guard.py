@@ -181,6 +181,32 @@ def test_brake_steer_is_taken_once_the_librarys_guard_runs_it(tmp_path):
         return
     assert r.returncode == 0, r.stderr
     assert "--strategy brake+steer" in r.stdout and "--rho-brake 0.5" in r.stdout
+    assert "--brake-tau 0.1" in r.stdout
+
+
+def test_brake_steer_paper_case_in_zmp_sim_the_series_and_the_closed_loop(tmp_path):
+    """The paper's case with [guard] strategy = "brake+steer" at its 0.33 s
+    (17 MPC steps, the CLI's lround: round() would give 16): zmp sim --input
+    and the series through lib.py are one run; the library's closed loop,
+    the driver held at the take-over as zmpd holds it, also keeps the wheels
+    down, and both brake and steer."""
+    text = (ROOT / "scenarios" / "paper-case-1.toml").read_text()
+    p = tmp_path / "paper-bs.toml"
+    p.write_text(text.replace('strategy = "return"', 'strategy = "brake+steer"'))
+    s, csv = compile_to(p, tmp_path)
+    assert s.guard.strategy == "brake+steer" and s.guard.mpc_config().horizon == 17
+    out = zmp_sim("--input", str(csv), *s.guard.sim_args(), "--format", "summary").stdout
+    peak, lost = summary(out)
+    _, summ = z.simulate_series(s.vehicle, s.guard.config(s.dt),
+                                [r[1:] for r in S.compile_series(s)])
+    assert summ.peak_now == pytest.approx(peak, abs=1e-4)
+    assert summ.speed_lost == pytest.approx(lost, abs=1e-3)
+    assert peak < 0.9 + 0.01 and summ.brake_peak > 0 and summ.dev_rms > 0
+    loop = S.closed_loop(s)
+    assert loop.peak() < 0.95
+    assert max(r["brake_force"] for r in loop.rows) > 0
+    assert any(r["steer"] != r["driver"] for r in loop.rows)
+    assert loop.rows[-1]["speed"] < loop.rows[0]["speed"] - 0.1
 
 
 if __name__ == "__main__":

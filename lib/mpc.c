@@ -557,7 +557,7 @@ static int decide(zmp_mpc *m, const double *xr, double bank, double delta_now, d
         out->status = ZMP_MPC_NOT_CONVERGED;
         m->not_converged++;
     }
-    const double dir = -(y[at] >= 0.0 ? 1.0 : -1.0) * (m->gain[at] >= 0.0 ? 1.0 : -1.0);
+    const double dir = -sign(y[at]) * sign(m->gain[at]);
     out->delta = clamp(now + dir * step0, -amax, amax);
     if (brake)
         out->force = clamp(force_now - sign(y[at]) * sign(m->gain_mz[at]) * fstep0, -fb0, fb0);

@@ -619,6 +619,41 @@ START_TEST(simulation_prevents_the_paper_case)
 }
 END_TEST
 
+START_TEST(simulation_brake_steer_on_the_paper_case)
+{
+    /* brake+steer on the paper's case at the same horizon as mpc: no lift,
+     * less steering against the driver (the brake does part of the work),
+     * the force within the cap, braking bounded by brake_duration plus the
+     * ramp down, and the speed lost what the force took (|f|/m) */
+    const zmp_vehicle v = gmc();
+    zmp_sim_config c;
+    zmp_sim_config_default(&c);
+    c.strategy = ZMP_STRATEGY_MPC;
+    c.preview = 0.34;
+    c.scn.dt = 0.01;
+    zmp_sim_summary sm, sb;
+    ck_assert_int_eq(zmp_simulate(&v, &c, NULL, NULL, &sm), ZMP_OK);
+    c.strategy = ZMP_STRATEGY_BRAKE_STEER;
+    ck_assert_int_eq(zmp_simulate(&v, &c, NULL, NULL, &sb), ZMP_OK);
+    double cap;
+    ck_assert_int_eq(zmp_brake_force_cap(&v, &cap), ZMP_OK);
+    ck_assert_double_lt(sb.t_lift, 0.0);
+    ck_assert_double_lt(sb.peak_now, 0.9 + 0.02);
+    ck_assert_double_lt(sb.dev_rms, sm.dev_rms);
+    ck_assert_double_gt(sb.speed_lost, 0.0);
+    ck_assert_double_le(sb.speed_lost, sb.brake_peak / v.m * sb.t_brake + 1e-9);
+    ck_assert_double_gt(sb.brake_peak, 0.0);
+    ck_assert_double_le(sb.brake_peak, cap * (1 + 1e-12));
+    /* the ramp down from the cap at cap / brake_tau takes brake_tau */
+    ck_assert_double_le(sb.t_brake, c.brake_duration + c.brake_tau + 0.02);
+    ck_assert_int_eq(sb.mpc_fallbacks, 0);
+    ck_assert(sb.t_trigger == sm.t_trigger); /* the same take-over */
+    printf("brake+steer on the paper's case: RMS deviation %.2f deg (mpc %.2f), peak force %.0f "
+           "N, speed lost %.2f m/s\n",
+           sb.dev_rms / DEG, sm.dev_rms / DEG, sb.brake_peak, sb.speed_lost);
+}
+END_TEST
+
 /* A sampled series runs the MPC too: at constant speed it is the profile
  * run, sample for sample (which also needs a run not to depend on what ran
  * in its solver's slot before); braking through the manoeuvre the MPC's
@@ -699,6 +734,7 @@ int main(void)
     tcase_add_test(c, table_model_equals_vehicle_model);
     tcase_add_test(c, no_allocation_per_decision);
     tcase_add_test(c, simulation_prevents_the_paper_case);
+    tcase_add_test(c, simulation_brake_steer_on_the_paper_case);
     tcase_add_test(c, series_runs_the_mpc);
     suite_add_tcase(s, c);
     return run_suite(s);

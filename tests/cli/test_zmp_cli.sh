@@ -87,5 +87,24 @@ if ! "$ZMP" table --vehicle $V --speeds 10:10.4095:0.0001 --horizons 0 -o "$OUT/
 fi
 n=$("$ZMP" sweep --vehicle $V --maneuver 1 --amplitude -8.5 --frequency 0.15:1.2:0.35 2>/dev/null | wc -l)
 if [ "$n" -ne 5 ]; then echo "FAIL: 0.15:1.2:0.35 gave $((n - 1)) cells, want 4"; fail=1; fi
+# brake+steer: the MPC's summary and the brake's, in sim and in sweep (one
+# cell just past lift, at the MPC's period).
+if ! "$ZMP" sim --vehicle $V --maneuver 1 --amplitude -4 --frequency 0.9 --dt 0.01 \
+       --strategy brake+steer --preview 0.2 --format summary >"$OUT/bs.txt" 2>"$OUT/stderr" ||
+   ! grep -q 'MPC: [0-9]* QPs' "$OUT/bs.txt" || ! grep -q 'braking [0-9.]* s' "$OUT/bs.txt" ||
+   ! grep -q 'no wheel lift' "$OUT/bs.txt"; then
+  echo "FAIL: sim --strategy brake+steer"; cat "$OUT/bs.txt" "$OUT/stderr"; fail=1
+fi
+if ! "$ZMP" sim --vehicle $V --maneuver 1 --amplitude -4 --frequency 0.9 --dt 0.01 \
+       --strategy brake+steer --preview 0.2 --every 100 2>/dev/null >"$OUT/bs.csv" ||
+   [ "$(head -n1 "$OUT/bs.csv")" != "t_s,steer_rad,yzmp_now,yzmp_preview,state,speed_mps,brake_force_n,brake_side" ]; then
+  echo "FAIL: sim --strategy brake+steer CSV"; head -n3 "$OUT/bs.csv"; fail=1
+fi
+if ! "$ZMP" sweep --vehicle $V --maneuver 1 --amplitude -4 --frequency 0.9 --dt 0.01 \
+       --strategy brake+steer --rho-brake 0.5 >"$OUT/bs_sweep.csv" 2>"$OUT/stderr" ||
+   [ "$(head -n1 "$OUT/bs_sweep.csv")" != "maneuver,speed_mps,bank_deg,amplitude_deg,frequency_hz,min_preview_s,status,peak_uncorrected,peak_at_min_preview,speed_lost_mps,brake_peak_n,t_brake_s" ] ||
+   ! sed -n 2p "$OUT/bs_sweep.csv" | grep -q '^1:brake+steer,26.8,8,-4,0.9,0\.[0-9]*,found,'; then
+  echo "FAIL: sweep --strategy brake+steer"; cat "$OUT/bs_sweep.csv" "$OUT/stderr"; fail=1
+fi
 [ $fail -eq 0 ] && echo "zmp CLI: ${#bad[@]} bad invocations refused"
 exit $fail

@@ -159,6 +159,8 @@ START_TEST(statuses_and_refusals)
     ck_assert_int_eq(zmp_search_series(&v, &c, series, n, &sc, &r), ZMP_E_INVAL);
     c.guard.strategy = ZMP_STRATEGY_MPC; /* its horizon is not the preview */
     ck_assert_int_eq(zmp_search_series(&v, &c, series, n, &sc, &r), ZMP_E_INVAL);
+    c.guard.strategy = ZMP_STRATEGY_BRAKE_STEER; /* nor brake+steer's */
+    ck_assert_int_eq(zmp_search_series(&v, &c, series, n, &sc, &r), ZMP_E_INVAL);
     c.guard.strategy = ZMP_STRATEGY_RETURN;
     sc.preview_step = 0.0;
     ck_assert_int_eq(zmp_search_series(&v, &c, series, n, &sc, &r), ZMP_E_INVAL);

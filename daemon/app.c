@@ -306,7 +306,7 @@ int zmpd_app_try_swap(zmpd_app *a)
     a->cur = next;
     a->reload = ZMPD_RELOAD_IDLE;
     zmpd_log(ZMPD_LOG_NOTICE, "vehicle '%s' loaded: tables %zu bytes, gains %zu bytes",
-             a->tables[next].vehicle.name, a->tables[next].table.bytes,
+             a->tables[next].vehicle.name, zmpd_tables_bytes(&a->tables[next]),
              a->tables[next].gains.bytes);
     return 1;
 }
@@ -460,7 +460,7 @@ int zmpd_replay(const zmpd_config *c, const char *in, const char *out, int stats
         struct rusage ru;
         if (getrusage(RUSAGE_SELF, &ru) == 0)
             zmpd_log(ZMPD_LOG_NOTICE, "peak RSS %ld KiB, tables %zu bytes, gains %zu bytes",
-                     ru.ru_maxrss, tables.table.bytes, tables.gains.bytes);
+                     ru.ru_maxrss, zmpd_tables_bytes(&tables), tables.gains.bytes);
     }
     rc = 0;
     if (replay_src.err) {

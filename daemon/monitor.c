@@ -82,7 +82,8 @@ static void send_correction(zmpd_monitor *m, double steer, int active, int64_t t
     emit(m, &f, t);
 }
 
-/* What each strategy drives: brake only brakes, brake+steer both. */
+/* What each strategy drives: brake only brakes, brake+steer both; mpc and
+ * brake+steer decide with the MPC (from the state). */
 static int steers(const zmpd_monitor *m)
 {
     return m->cfg->guard.strategy != ZMP_STRATEGY_BRAKE;
@@ -91,6 +92,12 @@ static int steers(const zmpd_monitor *m)
 static int brakes(const zmpd_monitor *m)
 {
     return m->cfg->guard.strategy == ZMP_STRATEGY_BRAKE ||
+           m->cfg->guard.strategy == ZMP_STRATEGY_BRAKE_STEER;
+}
+
+static int by_mpc(const zmpd_monitor *m)
+{
+    return m->cfg->guard.strategy == ZMP_STRATEGY_MPC ||
            m->cfg->guard.strategy == ZMP_STRATEGY_BRAKE_STEER;
 }
 
@@ -114,9 +121,13 @@ static void send_brake(zmpd_monitor *m, const zmp_brake_request *r, int active, 
         bad_output(m, t, "brake request", "a release");
     m->ctr_brake = (m->ctr_brake + 1) % ZMPD_E2E_COUNTER_MOD;
     m->brake_active = active;
-    /* what the wheel holds until the next request: the preview's moment */
-    m->brake_mz = active && isfinite(r->mz) ? r->mz : 0.0;
-    if (active)
+    /* what the wheel holds until the next request: the preview's moment,
+     * and the signed force brake+steer's MPC plans from */
+    const int holds = active && isfinite(r->mz) && isfinite(r->force) && r->force > 0.0;
+    m->brake_mz = holds ? r->mz : 0.0;
+    m->brake_force = holds ? m->brake_side * r->force : 0.0;
+    /* brake+steer's request while it only steers holds 0 N: not braked */
+    if (holds)
         m->interval2.braked = 1;
     m->total.brake_out++;
     emit(m, &f, t);
@@ -225,16 +236,21 @@ static double limit_request(zmpd_monitor *m, double req, double t)
 
 /* The same authority for the brake request, in BrakeForce (the yaw moment
  * and deceleration scale with it); its amplitude is also bounded by
- * max_decel x the vehicle's mass. */
+ * max_decel x the vehicle's mass.  brake+steer's force is signed (its MPC
+ * may move it from one front wheel to the other): its rate is the signed
+ * force's, through zero, and the wheel follows the sign of what is sent. */
 static void limit_brake(zmpd_monitor *m, zmp_brake_request *r, double t)
 {
     const zmpd_config *c = m->cfg;
+    const zmp_vehicle *v = &m->tables->vehicle;
     zmpd_authority a = c->brake_limits;
-    a.max = fmin(a.max, c->max_decel * m->tables->vehicle.m);
+    a.max = fmin(a.max, c->max_decel * v->m);
+    const int signed_force = c->guard.strategy == ZMP_STRATEGY_BRAKE_STEER;
+    const double req = signed_force ? r->side * r->force : r->force;
     int first;
-    double f = zmpd_limiter_apply(&m->brake_lim, &a, r->force, t, c->imu_period, m->brake_active,
-                                  0.0, &first);
-    if (f < 0.0)
+    double f =
+        zmpd_limiter_apply(&m->brake_lim, &a, req, t, c->imu_period, m->brake_active, 0.0, &first);
+    if (!signed_force && f < 0.0)
         f = 0.0;
     if (first) {
         m->total.limited++;
@@ -242,9 +258,12 @@ static void limit_brake(zmpd_monitor *m, zmp_brake_request *r, double t)
         zmpd_log(ZMPD_LOG_WARNING,
                  "brake request limited: %.0f N, sent %.0f N (max_brake_force %.0f N, "
                  "max_brake_rate %.0f N/s)",
-                 r->force, f, a.max, a.rate);
+                 req, f, a.max, a.rate);
     }
-    if (f != r->force) {
+    if (signed_force && isfinite(f)) {
+        *r = (zmp_brake_request){ fabs(f), f > 0.0 ? 1 : (f < 0.0 ? -1 : 0), f * 0.5 * v->t_r,
+                                  fabs(f) / v->m };
+    } else if (f != r->force) {
         const double k = r->force > 0.0 ? f / r->force : 0.0;
         r->mz *= k;
         r->ax *= k;
@@ -440,9 +459,15 @@ static void on_sample(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
     if (m->plaus_rewarm && zmpd_plaus_warm(&m->plaus))
         m->plaus_rewarm = 0;
     zmp_guard_out out;
-    /* The MPC's model follows the speed; refactored only past 0.05 m/s. */
-    const int mpc = m->guard.cfg.strategy == ZMP_STRATEGY_MPC;
-    if (mpc && zmp_mpc_set_speed(&m->mpc, &md->mpc_table, speed, 0.05) != ZMP_OK) {
+    /* The MPC's model follows the speed; refactored only past 0.05 m/s
+     * (brake+steer's with the moment's model from its own table). */
+    const int mpc = by_mpc(m);
+    const int speed_rc =
+        !mpc ? ZMP_OK
+        : m->mpc.cfg.brake
+            ? zmp_mpc_set_speed_mz(&m->mpc, &md->mpc_table, &md->mpc_mz_table, speed, 0.05)
+            : zmp_mpc_set_speed(&m->mpc, &md->mpc_table, speed, 0.05);
+    if (speed_rc != ZMP_OK) {
         /* no table: a reload changed the strategy, which needs a restart */
         degraded_sample(m, t_ns,
                         md->mpc_table.disc ? "speed outside the MPC's table"
@@ -458,7 +483,8 @@ static void on_sample(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
                                   .steer_now = zmp_guard_command(&m->guard, t, steer),
                                   .driver = m->driver_held,
                                   .xr = xr,
-                                  .bank = bank };
+                                  .bank = bank,
+                                  .brake_now = m->brake_force };
     int grc;
     if (mpc && blocked) {
         /* The MPC decides from the state, not from the preview: a blocked
@@ -486,9 +512,9 @@ static void on_sample(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
     if (out.infeasible) {
         m->total.mpc_fallbacks++;
         zmpd_log_limited(&m->rl[ZMPD_RL_STATE], t_ns, ZMPD_LOG_WARNING,
-                         "MPC: no steering within the limits keeps yZMP below %.2f; "
+                         "MPC: no %s within the limits keeps yZMP below %.2f; "
                          "full-authority fallback",
-                         m->mpc.cfg.y_max);
+                         m->mpc.cfg.brake ? "steering and braking" : "steering", m->mpc.cfg.y_max);
     }
     const int steering = steers(m), braking = brakes(m);
     const int steer_over =
@@ -813,7 +839,7 @@ static void send_diag(zmpd_monitor *m, int64_t t)
     d2.fault_rate = (faults & ZMPD_FAULT_RATE) != 0;
     d2.fault_plausibility = (faults & ZMPD_FAULT_PLAUSIBILITY) != 0;
     d2.fault_intrusion = (faults & ZMPD_FAULT_INTRUSION) != 0;
-    d2.braked = d2.braked || m->brake_active;
+    d2.braked = d2.braked || m->brake_force != 0.0;
     d2.unqualified = ~m->trust.have & ((1u << m->bind->n_msg) - 1);
     zmpd_encode_diag2(&d2, m->ctr_diag2, zmpd_diag2_id(m->bind->out[ZMPD_OUT_DIAG]), &f);
     m->ctr_diag2 = (m->ctr_diag2 + 1) % ZMPD_E2E_COUNTER_MOD;
@@ -920,10 +946,10 @@ int zmpd_monitor_init(zmpd_monitor *m, const zmpd_config *c, const zmpd_tables *
     if (brakes(m) && !tables->mz_table.rows)
         return -1;
     m->mpc.slot = -1;
-    if (c->guard.strategy == ZMP_STRATEGY_MPC) {
+    if (by_mpc(m)) {
         zmp_mpc_config mc;
-        zmpd_mpc_config(c, &mc);
-        if (zmp_mpc_init(&m->mpc, &mc) != ZMP_OK ||
+        if (zmpd_mpc_config(c, &tables->vehicle, &mc) != ZMP_OK ||
+            (mc.brake && !tables->mpc_mz_table.disc) || zmp_mpc_init(&m->mpc, &mc) != ZMP_OK ||
             zmp_guard_attach_mpc(&m->guard, &m->mpc) != ZMP_OK) {
             zmp_mpc_release(&m->mpc);
             return -1;
@@ -963,7 +989,7 @@ void zmpd_monitor_log_stats(const zmpd_monitor *m)
              "bad_crc=%llu counter_jumps=%llu out_of_range=%llu stale=%llu "
              "bus_errors=%llu bus_off=%llu link_losses=%llu kernel_drops=%llu "
              "tx_fail=%llu status=%llu correction=%llu brake=%llu diag=%llu degraded_imu=%llu "
-             "triggers=%llu intrusions=%llu forged_errors=%llu bad_time=%llu "
+             "triggers=%llu mpc_fallbacks=%llu intrusions=%llu forged_errors=%llu bad_time=%llu "
              "faults=%llu qualifying=%llu limited=%llu implausible=%llu "
              "auth_fail=%llu bad_out=%llu yzmp_now=%.3f yzmp_preview=%.3f",
              zmpd_state_name(m->state), (unsigned long long)c->frames, (unsigned long long)c->imu,
@@ -975,12 +1001,12 @@ void zmpd_monitor_log_stats(const zmpd_monitor *m)
              (unsigned long long)c->tx_fail, (unsigned long long)c->status_out,
              (unsigned long long)c->correction_out, (unsigned long long)c->brake_out,
              (unsigned long long)c->diag_out, (unsigned long long)c->degraded_imu,
-             (unsigned long long)c->triggers, (unsigned long long)c->intrusions,
-             (unsigned long long)c->forged_errors, (unsigned long long)c->bad_time,
-             (unsigned long long)c->faults, (unsigned long long)c->qualifying,
-             (unsigned long long)c->limited, (unsigned long long)c->implausible,
-             (unsigned long long)c->auth_fail, (unsigned long long)c->bad_out, m->last.yzmp_now,
-             m->last.yzmp_preview);
+             (unsigned long long)c->triggers, (unsigned long long)c->mpc_fallbacks,
+             (unsigned long long)c->intrusions, (unsigned long long)c->forged_errors,
+             (unsigned long long)c->bad_time, (unsigned long long)c->faults,
+             (unsigned long long)c->qualifying, (unsigned long long)c->limited,
+             (unsigned long long)c->implausible, (unsigned long long)c->auth_fail,
+             (unsigned long long)c->bad_out, m->last.yzmp_now, m->last.yzmp_preview);
     if (m->auth) {
         const zmpd_auth *a = m->auth;
         zmpd_log(ZMPD_LOG_NOTICE,

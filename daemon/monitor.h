@@ -58,6 +58,8 @@ typedef struct zmpd_monitor {
     int brake_side;         /* ... on this wheel (+1 left front, -1 right) */
     double brake_mz;        /* N m: its yaw moment, the request in effect
                                at the next sample (0 after a release) */
+    double brake_force;     /* N, signed as the MPC's f (+ the left front
+                               wheel): the force of that request */
     double mz_now;          /* N m: the moment in effect at the last sample */
     /* The brake moment's own response, stepped beside the observer (whose
      * model has no moment) and superposed: x_est = obs.x + xm. */

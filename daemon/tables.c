@@ -94,7 +94,11 @@ int zmpd_tables_build(zmpd_tables *m, const zmpd_config *c, char *err, size_t er
          * its prediction step, interpolated in speed like the rows; with the
          * brake, the moment's on the same grid. */
         zmp_mpc_config mc;
-        zmpd_mpc_config(c, &mc);
+        if ((rc = zmpd_mpc_config(c, &m->vehicle, &mc)) != ZMP_OK) {
+            snprintf(err, errlen, "%s: MPC: %s", c->vehicle, zmp_strerror(rc));
+            zmpd_tables_free(m);
+            return -1;
+        }
         zmp_table_config mt = tc;
         mt.horizons.n = 1;
         mt.horizons.step = 0.0;
@@ -117,7 +121,7 @@ int zmpd_tables_build(zmpd_tables *m, const zmpd_config *c, char *err, size_t er
     return 0;
 }
 
-void zmpd_mpc_config(const zmpd_config *c, zmp_mpc_config *mc)
+int zmpd_mpc_config(const zmpd_config *c, const zmp_vehicle *v, zmp_mpc_config *mc)
 {
     zmp_mpc_config_default(mc);
     /* zmpd's horizon H, in the MPC's steps; one decision per IMU sample */
@@ -128,6 +132,22 @@ void zmpd_mpc_config(const zmpd_config *c, zmp_mpc_config *mc)
      * a cut plan is no longer the one that keeps yZMP within its bound. */
     mc->max_angle = fmin(mc->max_angle, c->steer_limits.max);
     mc->max_rate = fmin(mc->max_rate, c->steer_limits.rate);
+    if (c->guard.strategy != ZMP_STRATEGY_BRAKE_STEER)
+        return ZMP_OK;
+    /* brake+steer: the brake actuator of [guard] as the simulation's (its
+     * force, else the vehicle's cap, reached at the rate of one time
+     * constant), its force and rate lowered to [limits] as the steering's
+     * are: BrakeForce <= max_brake_force and max_decel x the mass. */
+    double f = c->guard.brake_force_max;
+    int rc = ZMP_OK;
+    if (!(f > 0.0) && (rc = zmp_brake_force_cap(v, &f)) != ZMP_OK)
+        return rc;
+    if (!(c->guard.brake_tau > 0.0))
+        return ZMP_E_INVAL;
+    mc->brake = 1;
+    mc->brake_rate = fmin(f / c->guard.brake_tau, c->brake_limits.rate);
+    mc->brake_force_max = fmin(fmin(f, c->brake_limits.max), c->max_decel * v->m);
+    return ZMP_OK;
 }
 
 void zmpd_tables_free(zmpd_tables *m)
@@ -138,4 +158,9 @@ void zmpd_tables_free(zmpd_tables *m)
     zmp_table_free(&m->mpc_mz_table);
     zmp_observer_free(&m->gains);
     m->built = 0;
+}
+
+size_t zmpd_tables_bytes(const zmpd_tables *m)
+{
+    return m->table.bytes + m->mpc_table.bytes + m->mz_table.bytes + m->mpc_mz_table.bytes;
 }

@@ -28,8 +28,11 @@ typedef struct zmpd_tables {
  * when not NULL, says why. */
 int zmpd_tables_build(zmpd_tables *m, const zmpd_config *c, char *err, size_t errlen);
 void zmpd_tables_free(zmpd_tables *m);
-/* The MPC strategy's settings from zmpd's: horizon H in its steps, one
- * decision per IMU period. */
-void zmpd_mpc_config(const zmpd_config *c, zmp_mpc_config *mc);
+/* Bytes its tables hold (the preview's, the MPC's and the moment's). */
+size_t zmpd_tables_bytes(const zmpd_tables *m);
+/* The MPC's settings from zmpd's: horizon H in its steps, one decision per
+ * IMU period, the steering's (and brake+steer's brake) limits lowered to
+ * [limits]; v for brake+steer's force cap.  ZMP_OK or a zmp_status. */
+int zmpd_mpc_config(const zmpd_config *c, const zmp_vehicle *v, zmp_mpc_config *mc);
 
 #endif

@@ -37,7 +37,9 @@ static void usage(FILE *fp)
             "                         one with zmp-bind); default: the zmp.dbc layout\n"
             "  -H, --horizon S        preview horizon in seconds, 0..2.55 (default 0.4)\n"
             "  -s, --strategy NAME    return (correction #1), counter (#2), mpc (the least\n"
-            "                         intrusive steering, docs/mpc.md) or none\n"
+            "                         intrusive steering, docs/mpc.md), brake (the outer\n"
+            "                         front wheel), brake+steer (the MPC steering and\n"
+            "                         braking, docs/braking.md) or none\n"
             "  -l, --log-level LEVEL  err, warning, notice, info (default) or debug\n"
             "  -v, --verbose          same as --log-level debug\n"
             "  -r, --replay FILE      offline: read a candump -L log (- for stdin), write\n"
@@ -230,7 +232,8 @@ int main(int argc, char **argv)
              "zmpd %s: vehicle '%s', horizon %.3f s, strategy %s, "
              "tables %zu bytes, config %s",
              ZMP_VERSION, app.tables[0].vehicle.name, cfg.horizon,
-             zmpd_strategy_name(cfg.guard.strategy), app.tables[0].table.bytes, config_used);
+             zmpd_strategy_name(cfg.guard.strategy), zmpd_tables_bytes(&app.tables[0]),
+             config_used);
     if (zmpd_app_setup(&app, err, sizeof err) < 0) {
         zmpd_log(ZMPD_LOG_ERR, "%s", err);
         zmpd_app_free(&app);

@@ -19,7 +19,7 @@ point (yZMP) _T_ seconds ahead from per-speed tables, and answers every IMU
 frame with ZMP_STATUS. When the previewed |yZMP| reaches the threshold it
 starts a bounded steering correction, sent as ZMP_CORRECTION after each IMU
 frame until it ends (with *--strategy brake*, a bounded brake request on the
-outer front wheel, ZMP_BRAKE_REQUEST, instead). ZMP_DIAG carries supervision counters every second. The
+outer front wheel, ZMP_BRAKE_REQUEST, instead; with *brake+steer*, both). ZMP_DIAG carries supervision counters every second. The
 bus contract is the DBC file _@ZMP_DATADIR@/zmp.dbc_.
 
 A frame with a wrong length, CRC, counter or an out-of-range signal is
@@ -57,8 +57,10 @@ so that a peer can tell a dead zmpd from a dead IMU.
 	*return* (correction #1: steer back to rest), *counter* (correction #2:
 	counter-steer), *mpc* (the least intrusive steering), *brake*
 	(differential braking of the outer front wheel, sent as
-	ZMP_BRAKE_REQUEST; no steering correction), *brake+steer* (both; refused
-	while the library's guard cannot run it) or *none* (warn only).
+	ZMP_BRAKE_REQUEST; no steering correction), *brake+steer* (the MPC with
+	the brake force of one front wheel as a second decision variable: both
+	ZMP_CORRECTION and ZMP_BRAKE_REQUEST, planned within *[limits]*) or
+	*none* (warn only).
 
 *-l*, *--log-level* _LEVEL_
 	*err*, *warning*, *notice*, *info* (default) or *debug*. *-v* is

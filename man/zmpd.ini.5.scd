@@ -76,14 +76,18 @@ override every file. See *zmpd*(8).
 	samples x *imu_period* (samples, a lockstep test bench) (frames).
 
 *brake_force_max* = _N_
-	*strategy = brake*: the force on the braked wheel, 0 to 60000; 0 is the
-	vehicle's 0.9 x static front wheel load (0).
+	*strategy = brake* and *brake+steer*: the force on the braked wheel, 0 to
+	60000; 0 is the vehicle's 0.9 x static front wheel load (0).
+	*brake+steer* plans within it, built up at most at *brake_force_max* /
+	*brake_tau* per second, both lowered to *[limits]*.
 
 *brake_tau* = _S_
 	The brake pressure's first-order build-up and release, 0.01 to 2 (0.12).
 
 *brake_duration* = _S_
-	The guard's longest continuous brake request, 0.01 to 60 (3).
+	The guard's longest continuous brake request, 0.01 to 60 (3); for
+	*brake+steer* the longest braking within one intervention (the MPC's
+	force then ramps down while it may still steer).
 
 # [limits]
 

@@ -237,7 +237,8 @@ class BrakeEcu:
     def __init__(self, limits: BrakeLimits, dt: float, brakes: bool = True):
         self.limits, self.dt, self.brakes = limits, dt, brakes
         self.active, self.force, self.side = False, 0.0, 0
-        self.applied = 0.0          # force applied on the last tick
+        self.applied = 0.0          # force applied on the last tick ...
+        self.applied_side = 0       # ... on this wheel (+1 left, -1 right, 0 none)
         self.since: float | None = None
         self.rejected: dict[str, int] = {}
         self.accepted = 0
@@ -258,14 +259,19 @@ class BrakeEcu:
             return self._refuse("wheel")
         if f > lim.force:
             return self._refuse("force")
-        if abs(f - self.applied) > lim.rate * self.dt + self.RATE_SLACK:
+        side = {1: 1, 2: -1}.get(sig["Wheel"], 0)
+        # each wheel's pressure moves at most at the rate: a request that
+        # moves the force to the other wheel (brake+steer's signed force)
+        # releases the one and builds the other from 0
+        now = _wheels(f, side)
+        was = _wheels(self.applied, self.applied_side)
+        if max(abs(a - b) for a, b in zip(now, was)) > lim.rate * self.dt + self.RATE_SLACK:
             return self._refuse("rate")
         if self.since is not None and t - self.since > lim.duration:
             return self._refuse("duration")
         if self.since is None:
             self.since = t
-        self.active, self.force = True, f
-        self.side = 1 if sig["Wheel"] == 1 else -1
+        self.active, self.force, self.side = True, f, side
         self.accepted += 1
 
     def moment(self, v: z.Vehicle) -> tuple[float, float]:
@@ -275,6 +281,11 @@ class BrakeEcu:
         if not self.active:
             return 0.0, 0.0
         return self.side * self.force * 0.5 * v.t_r, self.force / v.m
+
+
+def _wheels(force: float, side: int) -> tuple[float, float]:
+    """(left, right) front wheel forces of a force on one side."""
+    return (force if side == 1 else 0.0, force if side == -1 else 0.0)
 
 
 def baseline(scn: Scenario) -> tuple[float, float]:
@@ -391,6 +402,7 @@ def run(scn: Scenario, iface: str, mode: str = "lockstep", correction: bool = Tr
             braking = correction and brk.active
             mz, ax = brk.moment(scn.vehicle) if braking else (0.0, 0.0)
             brk.applied = brk.force if braking else 0.0
+            brk.applied_side = brk.side if braking else 0
             out.brakes_applied += braking
             speed = max(speed - lost, MIN_SPEED)
             if scripted or lost or mz or brk.applied:

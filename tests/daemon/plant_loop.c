@@ -6,13 +6,13 @@
 #include <math.h>
 #include <string.h>
 #include "plant_loop.h"
-#include "out_frames.h"
 
 #define TICK_MAX 16 /* zmpd's frames per IMU sample: a handful */
 
 typedef struct tick_out {
     zmpd_frame f[TICK_MAX];
     int n;
+    capture *log;
 } tick_out;
 
 static int take(void *ctx, const zmpd_frame *f)
@@ -21,7 +21,7 @@ static int take(void *ctx, const zmpd_frame *f)
     if (b->n >= TICK_MAX)
         return -ENOBUFS;
     b->f[b->n++] = *f;
-    return 0;
+    return b->log ? capture_write(b->log, f) : 0;
 }
 
 /* What the IMU reads at speed U: the model's sensor rows (gravity and the
@@ -57,10 +57,11 @@ static double sense(const imu_rows *r, int i, const double *x, const double u[ZM
 }
 
 int zloop_run(zmpd_monitor *mon, const zmpd_config *cfg, const zmpd_tables *tables,
-              const zsim_config *c, zloop_result *out)
+              const zsim_config *c, capture *log, zloop_result *out)
 {
     const zmp_vehicle *v = &tables->vehicle;
     static tick_out buf;
+    buf.log = log;
     const zmpd_sink sink = { take, &buf };
     if (zmpd_monitor_init(mon, cfg, tables, sink) != 0)
         return -1;

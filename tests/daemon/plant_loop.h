@@ -10,6 +10,7 @@
 #define ZMPD_PLANT_LOOP_H
 
 #include "monitor.h"
+#include "out_frames.h"
 #include "sim_frames.h"
 
 typedef struct zloop_result {
@@ -24,11 +25,11 @@ typedef struct zloop_result {
     double t_trigger;   /* first INTERVENING status, s; -1: none */
 } zloop_result;
 
-/* Runs c's manoeuvre (Eq. 26 from the trimmed state on c's bank, as
- * zmp_simulate starts it) for c->duration against a monitor initialised
- * here from cfg and tables (free it with zmpd_monitor_free).  0, or -1 when
- * the monitor or the model cannot be set up. */
+/* Runs c's manoeuvre (Eq. 26 from zmp_simulate's start) for c->duration
+ * against a monitor initialised here from cfg and tables (free it with
+ * zmpd_monitor_free); every frame zmpd sends is also appended to log when
+ * it is not NULL.  0, or -1 when the monitor or the model cannot be set up. */
 int zloop_run(zmpd_monitor *mon, const zmpd_config *cfg, const zmpd_tables *tables,
-              const zsim_config *c, zloop_result *out);
+              const zsim_config *c, capture *log, zloop_result *out);
 
 #endif

@@ -670,7 +670,7 @@ static void test_strategy_mpc(void **state)
     const long n_alloc = allocs;
     assert_int_equal(n_alloc, 0);
     zmp_mpc_config mc;
-    zmpd_mpc_config(&x->cfg, &mc);
+    assert_int_equal(zmpd_mpc_config(&x->cfg, &x->vehicle, &mc), ZMP_OK);
     assert_int_equal(mc.horizon, 17);
     int active = 0;
     double prev = NAN;
@@ -710,7 +710,7 @@ static void test_mpc_authority_limits(void **state)
     x->cfg.steer_limits.rate = 0.1;
     mpc_rerun(x);
     zmp_mpc_config mc;
-    zmpd_mpc_config(&x->cfg, &mc);
+    assert_int_equal(zmpd_mpc_config(&x->cfg, &x->vehicle, &mc), ZMP_OK);
     assert_true(mc.max_angle == 0.03 && mc.max_rate == 0.1);
     static double steer[CAPTURE_MAX];
     const int n = corrections(&x->out, steer, CAPTURE_MAX);
@@ -883,7 +883,7 @@ static void brake_loop(fixture *x, double amplitude, double frequency, zloop_res
     x->sim.frequency = frequency;
     x->sim.duration = 3.0;
     allocs = 0;
-    assert_int_equal(zloop_run(&x->mon, &x->cfg, &x->tables, &x->sim, r), 0);
+    assert_int_equal(zloop_run(&x->mon, &x->cfg, &x->tables, &x->sim, NULL, r), 0);
     assert_int_equal(allocs, 0);
     zmp_sim_config sc;
     zmp_sim_config_default(&sc);
@@ -992,6 +992,194 @@ static void test_brake_released_on_lost_input(void **state)
     }
 }
 
+/* ---- brake+steer ---------------------------------------------------------- */
+static double signed_force(const brake_view *b)
+{
+    return b->wheel == 1 ? b->force : (b->wheel == 2 ? -b->force : 0.0);
+}
+
+/* When each actuator's request first went active and first went back to
+ * Active 0 after that (-1: never), in the capture's order. */
+typedef struct span {
+    int64_t on, off;
+} span;
+
+static span active_span(const capture *c, uint32_t id)
+{
+    span sp = { -1, -1 };
+    for (int i = 0; i < c->n; i++) {
+        if (c->f[i].id != id)
+            continue;
+        const int a = id == ID_CORR ? corr_of(&c->f[i]).active : brake_of(&c->f[i]).active;
+        if (a && sp.on < 0)
+            sp.on = c->f[i].t_ns;
+        if (!a && sp.on >= 0 && sp.off < 0)
+            sp.off = c->f[i].t_ns;
+    }
+    return sp;
+}
+
+static capture loop_log;
+
+/* zmpd --strategy brake+steer in closed loop on the paper's case against
+ * zmp_simulate's brake+steer with the driver held as zmpd holds it: both
+ * requests go out (ZMP_CORRECTION Strategy MPC, ZMP_BRAKE_REQUEST Strategy
+ * BRAKE_STEER) within the MPC's limits, each IMU sample answered
+ * correction, brake request, status; the same peak; no allocation. */
+static void test_strategy_brake_steer(void **state)
+{
+    fixture *x = *state;
+    use_strategy(x, ZMP_STRATEGY_BRAKE_STEER);
+    x->cfg.sample_clock = 1;
+    x->sim.duration = 3.0;
+    zloop_result r;
+    loop_log.n = 0;
+    allocs = 0;
+    assert_int_equal(zloop_run(&x->mon, &x->cfg, &x->tables, &x->sim, &loop_log, &r), 0);
+    assert_int_equal(allocs, 0);
+    zmp_mpc_config mc;
+    assert_int_equal(zmpd_mpc_config(&x->cfg, &x->vehicle, &mc), ZMP_OK);
+    double cap;
+    assert_int_equal(zmp_brake_force_cap(&x->vehicle, &cap), ZMP_OK);
+    assert_true(mc.brake == 1 && mc.brake_force_max == cap);
+    assert_true(fabs(mc.brake_rate - cap / x->cfg.guard.brake_tau) < 1e-9);
+    zmp_sim_config sc;
+    zmp_sim_config_default(&sc);
+    sc.scn.dt = x->sim.dt;
+    sc.scn.duration = x->sim.duration;
+    sc.strategy = ZMP_STRATEGY_BRAKE_STEER;
+    sc.preview = x->cfg.horizon;
+    sc.mpc_hold_driver = 1;
+    zmp_sim_summary s;
+    assert_int_equal(zmp_simulate(&x->vehicle, &sc, NULL, NULL, &s), ZMP_OK);
+    print_message("brake+steer: zmpd in the loop peak %.5f, steering dev %.4f rad, brake peak "
+                  "%.0f N, %.2f s braked, %.3f m/s lost; zmp_simulate (driver held) %.5f, %.4f "
+                  "rad, %.0f N, %.2f s, %.3f m/s\n",
+                  r.peak, r.dev_peak, r.brake_peak, r.t_brake, r.speed_lost, s.peak_now, s.dev_peak,
+                  s.brake_peak, s.t_brake, s.speed_lost);
+    assert_true(r.corrections > 10 && r.brake_peak > 0.0);
+    assert_true(fabs(r.peak - s.peak_now) < 2e-3);
+    int corr = 0, brk = 0;
+    double prev_f = 0.0, prev_d = NAN;
+    for (int i = 0; i < loop_log.n; i++) {
+        const zmpd_frame *f = &loop_log.f[i];
+        if (f->id == ID_CORR && corr_of(f).active) {
+            const corr_view c = corr_of(f);
+            assert_int_equal(c.strategy, 3);
+            assert_true(fabs(c.steer) <= mc.max_angle + 1e-4);
+            if (!isnan(prev_d))
+                assert_true(fabs(c.steer - prev_d) <= mc.max_rate * mc.period + 1e-4);
+            prev_d = c.steer;
+            /* the sample's brake request and status follow */
+            assert_int_equal(loop_log.f[i + 1].id, ID_BRAKE);
+            assert_int_equal(loop_log.f[i + 2].id, ID_STATUS);
+            assert_int_equal(status_of(&loop_log.f[i + 2]).state, ZMPD_STATE_INTERVENING);
+            corr++;
+        }
+        if (f->id == ID_BRAKE && brake_of(f).active) {
+            const brake_view b = brake_of(f);
+            assert_int_equal(b.strategy, 2);
+            assert_true(b.force <= mc.brake_force_max + 2.0);
+            /* 2 N: the signal's resolution */
+            assert_true(fabs(signed_force(&b) - prev_f) <= mc.brake_rate * mc.period + 4.0);
+            assert_true(fabs(b.mz - signed_force(&b) * 0.5 * x->vehicle.t_r) <= 3.0);
+            prev_f = signed_force(&b);
+            brk++;
+        }
+    }
+    assert_int_equal(corr, brk);
+    zmpd_monitor_free(&x->mon);
+}
+
+/* brake+steer within [limits]: the MPC plans within the lowered angle,
+ * rate, force and force rate, and each request is cut to them; each
+ * actuator's duration limit hands both back at once, and no take-over
+ * follows while the preview stays high. */
+static void brake_steer_rerun(fixture *x)
+{
+    zmpd_monitor_free(&x->mon);
+    use_strategy(x, ZMP_STRATEGY_BRAKE_STEER);
+    rerun(x);
+}
+
+static void test_brake_steer_authority_limits(void **state)
+{
+    fixture *x = *state;
+    x->cfg.steer_limits.max = 0.03;
+    x->cfg.steer_limits.rate = 0.1;
+    x->cfg.brake_limits.max = 3000.0;
+    x->cfg.brake_limits.rate = 20000.0;
+    brake_steer_rerun(x);
+    zmp_mpc_config mc;
+    assert_int_equal(zmpd_mpc_config(&x->cfg, &x->vehicle, &mc), ZMP_OK);
+    assert_true(mc.max_angle == 0.03 && mc.max_rate == 0.1);
+    assert_true(mc.brake_force_max == 3000.0 && mc.brake_rate == 20000.0);
+    int nc = 0, nb = 0;
+    double prev_d = NAN, prev_f = 0.0;
+    for (int i = 0; i < x->out.n; i++) {
+        const zmpd_frame *f = &x->out.f[i];
+        if (f->id == ID_CORR && corr_of(f).active) {
+            const double d = corr_of(f).steer;
+            assert_true(fabs(d) <= 0.03 + 5e-5);
+            if (!isnan(prev_d))
+                assert_true(fabs(d - prev_d) <= 0.1 * 0.01 + 1e-4);
+            prev_d = d;
+            nc++;
+        } else if (f->id == ID_BRAKE && brake_of(f).active) {
+            const brake_view b = brake_of(f);
+            assert_true(b.force <= 3000.0 + 2.0);
+            assert_true(fabs(signed_force(&b) - prev_f) <= 20000.0 * 0.01 + 4.0);
+            prev_f = signed_force(&b);
+            nb++;
+        }
+    }
+    assert_true(nc > 10 && nb == nc);
+    for (int which = 0; which < 2; which++) {
+        x->cfg.steer_limits = (zmpd_authority){ 0.5, 2.0, which == 0 ? 0.2 : 10.0 };
+        x->cfg.brake_limits = (zmpd_authority){ 20000.0, 2e5, which == 1 ? 0.2 : 10.0 };
+        brake_steer_rerun(x);
+        const span sc = active_span(&x->out, ID_CORR), sb = active_span(&x->out, ID_BRAKE);
+        assert_true(sc.on > 0 && sc.on == sb.on);
+        assert_true(sc.off - sc.on >= 200 * MS && sc.off - sc.on <= 220 * MS);
+        assert_true(sb.off == sc.off);
+        assert_true(x->mon.total.limited >= 1);
+        assert_int_equal(x->mon.total.triggers, 1);
+    }
+    zmpd_monitor_free(&x->mon);
+}
+
+/* A required input lost in the middle of brake+steer's intervention
+ * releases both actuators at once, and neither goes active again while it
+ * re-qualifies. */
+static void test_brake_steer_released_on_lost_input(void **state)
+{
+    fixture *x = *state;
+    brake_steer_rerun(x);
+    const int64_t t_mid = active_span(&x->out, ID_CORR).on + 200 * MS;
+    for (int i = 0; i < x->n_in; i++)
+        if (x->in[i].id == 0x101 && x->in[i].t_ns >= t_mid && x->in[i].t_ns < t_mid + 100 * MS)
+            x->in[i].id = 0x555;
+    brake_steer_rerun(x);
+    int64_t off_c = -1, off_b = -1;
+    for (int i = 0; i < x->out.n; i++) {
+        const zmpd_frame *f = &x->out.f[i];
+        if (f->t_ns < t_mid)
+            continue;
+        const int a = f->id == ID_CORR    ? corr_of(f).active
+                      : f->id == ID_BRAKE ? brake_of(f).active
+                                          : -1;
+        if (a == 0 && f->id == ID_CORR && off_c < 0)
+            off_c = f->t_ns;
+        if (a == 0 && f->id == ID_BRAKE && off_b < 0)
+            off_b = f->t_ns;
+        /* once released, nothing until STEERING is back and re-qualified */
+        if (a == 1 && off_c >= 0)
+            assert_true(f->t_ns >= t_mid + 100 * MS);
+    }
+    assert_true(off_c > 0 && off_c == off_b && off_c <= t_mid + 40 * MS);
+    zmpd_monitor_free(&x->mon);
+}
+
 /* A request that is not a number leaves the limiter as the last real one
  * left it: the next request is still held to the rate from there. */
 static void test_limiter_nan_keeps_the_rate(void **state)
@@ -1041,6 +1229,9 @@ int main(void)
         T(test_brake_closed_loop_matches_simulation),
         T(test_brake_authority_limits),
         T(test_brake_released_on_lost_input),
+        T(test_strategy_brake_steer),
+        T(test_brake_steer_authority_limits),
+        T(test_brake_steer_released_on_lost_input),
         cmocka_unit_test(test_limiter_nan_keeps_the_rate),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -1,9 +1,10 @@
 /*
  * fuzz_monitor.c - libFuzzer target: arbitrary frames with arbitrary
  * timestamps through zmpd's whole pipeline (supervision, observer, tables,
- * guard, encoders), with the steering strategy return or, for every other
- * input, brake.  Whatever arrives, every output frame is a well-formed zmpd
- * frame with a good CRC, and no correction or brake request is ever held
+ * guard, encoders), with the strategy return, brake or brake+steer in turn
+ * (by the input's length).  Whatever arrives, every output frame is a
+ * well-formed zmpd frame with a good CRC, each actuator's only from a
+ * strategy that drives it, and no correction or brake request is ever held
  * while the state is DEGRADED.
  */
 #include <stdint.h>
@@ -28,9 +29,10 @@ static int check_out(void *ctx, const zmpd_frame *f)
         abort();
     if (f->id != 0x180 && f->id != 0x0c0 && f->id != 0x0c1 && f->id != 0x6f0 && f->id != 0x6f1)
         abort();
-    /* each actuator's request only from the strategy that drives it */
-    if ((f->id == 0x0c0) != (cfg.guard.strategy != ZMP_STRATEGY_BRAKE) &&
-        (f->id == 0x0c0 || f->id == 0x0c1))
+    /* each actuator's request only from a strategy that drives it */
+    const zmp_strategy s = cfg.guard.strategy;
+    if ((f->id == 0x0c0 && s == ZMP_STRATEGY_BRAKE) ||
+        (f->id == 0x0c1 && s != ZMP_STRATEGY_BRAKE && s != ZMP_STRATEGY_BRAKE_STEER))
         abort();
     /* Output times are pipeline times: in range whatever came in. */
     if (f->t_ns < 0 || f->t_ns > ZMPD_T_MAX_NS)
@@ -51,15 +53,17 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (!ready) {
         zmpd_log_set_level(ZMPD_LOG_ERR);
         zmpd_config_default(&cfg);
-        /* the brake strategy's tables (its moment's too) serve both */
-        cfg.guard.strategy = ZMP_STRATEGY_BRAKE;
+        /* brake+steer's tables (the moment's and the MPC's too) serve all */
+        cfg.guard.strategy = ZMP_STRATEGY_BRAKE_STEER;
         if (zfix_tables(&cfg, ZMP_SRCDIR "/vehicles/gmc2500-1989.ini", &tables, "fuzz_monitor"))
             abort();
         ready = 1;
     }
     zmpd_sink sink = { check_out, NULL };
     last_corr_active = last_brake_active = 0;
-    cfg.guard.strategy = (size / 16) % 2 ? ZMP_STRATEGY_BRAKE : ZMP_STRATEGY_RETURN;
+    static const zmp_strategy each[] = { ZMP_STRATEGY_RETURN, ZMP_STRATEGY_BRAKE,
+                                         ZMP_STRATEGY_BRAKE_STEER };
+    cfg.guard.strategy = each[(size / 16) % 3];
     if (zmpd_monitor_init(&mon, &cfg, &tables, sink) != 0)
         abort();
     /* 16-byte records: time step in us (3, signed), id selector, len,
@@ -101,5 +105,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (zmpd_monitor_faults(&mon) && (last_corr_active || last_brake_active))
             abort();
     }
+    zmpd_monitor_free(&mon); /* brake+steer's MPC gives its solver back */
     return 0;
 }

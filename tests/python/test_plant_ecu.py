@@ -1,4 +1,5 @@
-"""zmp-plant as the steering ECU: which ZMP_CORRECTION frames it applies."""
+"""zmp-plant as the steering ECU and the brake ECU: which ZMP_CORRECTION and
+ZMP_BRAKE_REQUEST frames it applies, alone and together."""
 from zmptools.plant import Limits, SteeringEcu
 
 
@@ -48,7 +49,7 @@ def test_brake_within_limits_applied_and_released():
     e = BrakeEcu(BrakeLimits(force=9000.0, rate=1e5, duration=8.0), 0.01)
     e.request(brake(650.0), 0.0)
     assert e.active and (e.force, e.side) == (650.0, 1)
-    e.applied = 650.0
+    e.applied, e.applied_side = 650.0, 1     # what the plant applied last tick
     e.request(brake(1600.0, wheel=1), 0.01)
     assert e.active and e.accepted == 2
     e.request(brake(0.0, wheel=0, active=0), 0.02)
@@ -111,3 +112,45 @@ def test_braked_wheel_turns_the_vehicle_towards_it():
     p0.set_inputs(26.8, 0.0, mz)
     assert p0.imu(0.0)[2] == ym.B[z.X_V][1] * mz
     assert abs(p0.yzmp_now(0.0)) < 1e-3
+
+
+def test_brake_moved_to_the_other_wheel_is_rate_checked_per_wheel():
+    """brake+steer's signed force may move from one front wheel to the
+    other: the wheel it moves to builds from 0, so a jump there is refused
+    even when the magnitude stays."""
+    from zmptools.plant import BrakeEcu, BrakeLimits
+    e = BrakeEcu(BrakeLimits(force=9000.0, rate=1e5, duration=8.0), 0.01)   # 1000 N a tick
+    e.applied, e.applied_side = 800.0, 1
+    e.request(brake(800.0, wheel=2), 0.0)      # left 800 -> 0, right 0 -> 800: within
+    assert e.active and e.side == -1
+    e.applied, e.applied_side = 3000.0, 1
+    e.request(brake(3000.0, wheel=2), 0.01)    # the right wheel 0 -> 3000 in one tick
+    assert not e.active and e.rejected == {"rate": 1}
+    e.applied, e.applied_side = 0.0, 0
+    e.request(brake(0.0, wheel=0), 0.02)       # brake+steer holding 0 N: no wheel
+    from zmptools import lib as z
+    assert e.active and e.side == 0 and e.moment(z.load_vehicle()) == (0.0, 0.0)
+
+
+def test_steering_and_brakes_applied_together(tmp_path):
+    """zmpd's brake+steer sends both requests after the same IMU sample: the
+    plant (steering ECU beside brake ECU) applies both on the next tick, the
+    steering as the road-wheel angle and the force as the yaw moment and
+    deceleration of the same step."""
+    from zmptools import lib as z
+    from zmptools.plant import BrakeEcu, BrakeLimits, Limits, SteeringEcu
+    v = z.load_vehicle()
+    steer = SteeringEcu(Limits(), 0.01)
+    steer.brake = BrakeEcu(BrakeLimits(), 0.01)
+    steer.correction({"SteerRequest": -0.004, "Active": 1, "Strategy": 3}, 0.0)
+    steer.brake.request(dict(brake(600.0, wheel=1), Strategy=2), 0.0)
+    assert steer.active and steer.request == -0.004
+    mz, ax = steer.brake.moment(v)
+    assert mz == 600.0 * v.t_r / 2 and ax == 600.0 / v.m
+    p, q = z.Plant(v, 26.8, 0.01), z.Plant(v, 26.8, 0.01)
+    p.set_inputs(26.8, 0.0, mz)
+    p.step(steer.request)
+    q.step(steer.request)
+    ym = z.yaw_moment_model(v, z.build_model(v, 26.8))
+    _, bd = z.discretize(ym, 0.01)
+    assert max(abs(a - b - c * mz) for a, b, c in zip(p.x, q.x, (r[1] for r in bd))) < 1e-12

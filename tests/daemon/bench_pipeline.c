@@ -1,7 +1,9 @@
 /*
  * bench_pipeline.c - cost of zmpd's pipeline alone (no parsing, no
  * output I/O): simulated frames from memory through the monitor into a
- * sink that drops them.  Goal (DESIGN.md): <= 1 us per frame.
+ * sink that drops them.  Goal (DESIGN.md): <= 1 us per frame.  Then mpc
+ * and brake+steer, whose MPC solves a QP per IMU sample while it
+ * intervenes, each sample timed alone.
  */
 #define _GNU_SOURCE
 #include <stdio.h>
@@ -14,9 +16,60 @@
 #define MAXIN (1 << 20)
 static zmpd_frame in[MAXIN];
 
+static int by_value(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static double us(const struct timespec *a, const struct timespec *b)
+{
+    return (double)(b->tv_sec - a->tv_sec) * 1e6 + (double)(b->tv_nsec - a->tv_nsec) * 1e-3;
+}
+
 static int drop(void *ctx, const zmpd_frame *f)
 {
     (*(unsigned long *)ctx) += f->data[0];
+    return 0;
+}
+
+/* Each IMU sample of the first n frames timed alone with strategy s. */
+static int time_mpc(const char *vehicle, zmp_strategy s, int n, zmpd_sink sink)
+{
+    static zmpd_config c;
+    zmpd_config_default(&c);
+    c.guard.strategy = s;
+    static zmpd_tables tb;
+    static zmpd_monitor mon;
+    if (zfix_tables(&c, vehicle, &tb, "bench_pipeline") != 0 ||
+        zmpd_monitor_init(&mon, &c, &tb, sink) != 0)
+        return -1;
+    static double t_us[MAXIN], cpu_us[MAXIN];
+    int k = 0;
+    for (int i = 0; i < n; i++) {
+        struct timespec a, b, ca, cb;
+        clock_gettime(CLOCK_MONOTONIC, &a);
+        clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ca);
+        zmpd_monitor_frame(&mon, &in[i]);
+        clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cb);
+        clock_gettime(CLOCK_MONOTONIC, &b);
+        if (in[i].id == 0x100) {
+            cpu_us[k] = us(&ca, &cb);
+            t_us[k++] = us(&a, &b);
+        }
+    }
+    const long qps = mon.mpc.solves, fallbacks = mon.mpc.infeasible + mon.mpc.not_converged;
+    const double iters = qps ? (double)mon.mpc.iterations / (double)qps : 0.0;
+    zmpd_monitor_free(&mon);
+    zmpd_tables_free(&tb);
+    qsort(t_us, (size_t)k, sizeof t_us[0], by_value);
+    qsort(cpu_us, (size_t)k, sizeof cpu_us[0], by_value);
+    const int p99 = (int)(0.99 * (k - 1));
+    printf("zmpd pipeline, %s, open loop: %d IMU samples, %ld QPs (%.0f ADMM iterations on "
+           "average, %ld fell back), per IMU sample: wall median %.1f / p99 %.1f / max %.1f us, "
+           "thread CPU median %.1f / p99 %.1f / max %.1f us\n",
+           zmp_strategy_name(s), k, qps, iters, fallbacks, t_us[k / 2], t_us[p99], t_us[k - 1],
+           cpu_us[k / 2], cpu_us[p99], cpu_us[k - 1]);
     return 0;
 }
 
@@ -58,5 +111,14 @@ int main(int argc, char **argv)
            "sample with its frames (goal <= 1000 ns/frame) [%lu]\n",
            n_in, n_imu, best, best * 1e9 / n_in, best * 1e9 / n_imu, sum % 10);
     zmpd_tables_free(&tables);
+
+    /* mpc and brake+steer on the first 20 manoeuvres: the frames never
+     * answer the correction (open loop), so the MPC intervenes through most
+     * of each, in states no correction recovers: the worst case, fallbacks
+     * (max_iter reached) included.  bench_mpc times the closed loop. */
+    static const zmp_strategy each[] = { ZMP_STRATEGY_MPC, ZMP_STRATEGY_BRAKE_STEER };
+    for (int e = 0; e < 2; e++)
+        if (time_mpc(vehicle, each[e], n_in / 15, sink) != 0)
+            return 1;
     return 0;
 }

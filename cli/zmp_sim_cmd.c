@@ -187,7 +187,7 @@ static int series_search(const zmp_vehicle *v, const zmp_series_config *c, const
  * io's strategy */
 static int sim_series(const cli_scen_opts *so, const series_opts *io, double preview, double corr,
                       double dt_opt, series_format fmt, int every, zmp_strategy alt,
-                      const zmp_mpc_config *mc, const zmp_guard_config *brake)
+                      const zmp_mpc_config *mc, int hold_driver, const zmp_guard_config *brake)
 {
     zmp_series_config c;
     zmp_series_config_default(&c);
@@ -201,8 +201,10 @@ static int sim_series(const cli_scen_opts *so, const series_opts *io, double pre
     c.guard.latch = io->latch;
     if (alt != ZMP_STRATEGY_NONE && io->strategy != ZMP_STRATEGY_NONE) {
         c.guard.strategy = alt;
-        if (alt != ZMP_STRATEGY_BRAKE)
+        if (alt != ZMP_STRATEGY_BRAKE) {
             c.mpc = mc;
+            c.mpc_hold_driver = hold_driver;
+        }
         if (alt == ZMP_STRATEGY_BRAKE) /* its hysteresis */
             c.guard.warn = brake->warn / brake->threshold * c.guard.threshold;
         if (alt != ZMP_STRATEGY_MPC) {
@@ -348,6 +350,8 @@ int cmd_sim(int argc, char **argv)
     const int use_mpc = alt == ZMP_STRATEGY_MPC || alt == ZMP_STRATEGY_BRAKE_STEER;
     if (cli_brake_check("sim", alt, &mc, &bc))
         return 2;
+    if (hold_driver && (!use_mpc || nocorr))
+        return cli_usage_error("sim", "--mpc-driver needs --strategy mpc or brake+steer");
     if (io.path) {
         if (man || manoeuvre_opt)
             return cli_usage_error("sim", "--input takes its steering, speed and bank from "
@@ -375,7 +379,7 @@ int cmd_sim(int argc, char **argv)
         if (use_mpc && cli_mpc_horizon("sim", preview, &mc))
             return 2;
         return sim_series(&so, &io, preview, corr, dt_given ? so.dt : 0.0, (series_format)fmt,
-                          every, alt, &mc, &bc);
+                          every, alt, &mc, hold_driver, &bc);
     }
     if (series_opt)
         return cli_usage_error("sim", "--strategy, --counter-amplitude, --latch and "
@@ -427,8 +431,6 @@ int cmd_sim(int argc, char **argv)
             return 2;
         c.mpc = &mc;
         c.mpc_hold_driver = hold_driver;
-    } else if (hold_driver) {
-        return cli_usage_error("sim", "--mpc-driver needs --strategy mpc or brake+steer");
     }
     if (alt != ZMP_STRATEGY_NONE && !nocorr) {
         c.strategy = alt;

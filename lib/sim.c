@@ -316,6 +316,7 @@ void zmp_series_config_default(zmp_series_config *c)
     c->preview = 0.33;
     zmp_paper_guard(ZMP_STRATEGY_RETURN, 1.0, 0.0, 0.5 / 0.55, 0.0, &c->guard);
     c->mpc = NULL;
+    c->mpc_hold_driver = 0;
 }
 
 int zmp_simulate_series(const zmp_vehicle *v, const zmp_series_config *c, const zmp_input *in,
@@ -345,5 +346,5 @@ int zmp_simulate_series(const zmp_vehicle *v, const zmp_series_config *c, const 
     if (c->initial == ZMP_INITIAL_TRIM)
         gc.rest = trim;
     const source src = { NULL, 0.0, 0.0, in };
-    return run(st, &src, n, c->dt, x, &gc, c->mpc, 0, sink, ctx, out);
+    return run(st, &src, n, c->dt, x, &gc, c->mpc, c->mpc_hold_driver, sink, ctx, out);
 }

@@ -702,6 +702,7 @@ typedef struct zmp_series_config {
                                   defaults with horizon = preview (brake+steer:
                                   its brake filled from guard as zmp_sim_config
                                   says); its model follows the speed */
+    int mpc_hold_driver;       /* mpc and brake+steer: as zmp_sim_config's (0) */
 } zmp_series_config;
 
 /* Roll model, 10 ms, zero state, T = 0.33 s, the paper's correction #1

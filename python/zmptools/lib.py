@@ -183,7 +183,8 @@ class Input(ctypes.Structure):
 
 class SeriesConfig(ctypes.Structure):
     _fields_ = [("kind", _I), ("dt", _D), ("initial", _I), ("preview", _D),
-                ("guard", GuardConfig), ("mpc", ctypes.POINTER(MpcConfig))]
+                ("guard", GuardConfig), ("mpc", ctypes.POINTER(MpcConfig)),
+                ("mpc_hold_driver", _I)]
 
 
 SIM_SINK = ctypes.CFUNCTYPE(_I, ctypes.c_void_p, ctypes.POINTER(SimSample))

@@ -42,6 +42,7 @@ bad=(
   "sim --vehicle $V --maneuver 1 --strategy brake+steer --preview 5|horizon"
   "sim --vehicle $V --maneuver 1 --strategy brake --mpc-driver held|--mpc-driver"
   "sim --vehicle $V --input $OUT/series.csv --strategy brake+steer --format min-preview|--format"
+  "sim --vehicle $V --input $OUT/series.csv --mpc-driver held|--mpc-driver"
   "sweep --vehicle $V --maneuver 1 --amplitude 1 --frequency 0.5 --strategy brake --rho-brake 0.123|--rho-brake"
   "sweep --vehicle $V --maneuver 1 --amplitude 1 --frequency 0.5 --strategy brake+steer --brake-force -1|--brake-force"
   "sim --vehicle $V --maneuver 1 --strategy mpc --mpc-max-rate 0|--mpc-max-rate"

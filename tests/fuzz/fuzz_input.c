@@ -1,8 +1,9 @@
 /*
  * fuzz_input.c - libFuzzer target for the sampled-series reader of
- * `zmp sim --input` and the varying-speed simulation behind it: any bytes
- * give a series the simulation accepts or a "file:line: column: what"
- * refusal, never a crash, a leak or undefined behaviour.
+ * `zmp sim --input` and the varying-speed simulation behind it (correction
+ * #1, then brake+steer): any bytes give a series the simulation accepts or
+ * a "file:line: column: what" refusal, never a crash, a leak or undefined
+ * behaviour.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "zmp_cli.h"
@@ -45,6 +46,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     zmp_sim_summary s;
     /* what the reader accepts the simulation must take */
     if (zmp_simulate_series(&v, &c, in, n > 400 ? 400 : n, NULL, NULL, &s) != ZMP_OK)
+        __builtin_trap();
+    /* and brake+steer's, the MPC deciding with the brake at the series'
+     * speeds (a shorter run: each sample may solve a QP) */
+    c.guard.strategy = ZMP_STRATEGY_BRAKE_STEER;
+    if (zmp_simulate_series(&v, &c, in, n > 200 ? 200 : n, NULL, NULL, &s) != ZMP_OK)
         __builtin_trap();
     free(in);
     return 0;

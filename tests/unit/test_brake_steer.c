@@ -222,6 +222,15 @@ START_TEST(series_at_constant_speed_is_the_profile_run)
     /* the braking's loss comes on top of the series' own speeds */
     ck_assert_double_gt(sb.speed_lost, 0.0);
     ck_assert_double_lt(b.speed[b.n - 1], pc.scn.speed - 0.5 * sb.speed_lost);
+    /* and zmpd's variant, the driver held before each take-over, alike */
+    zmp_sim_config ph = pc;
+    ph.mpc_hold_driver = sc.mpc_hold_driver = 1;
+    a.n = b.n = 0;
+    ck_assert_int_eq(zmp_simulate(&v, &ph, keep, &a, &sa), ZMP_OK);
+    ck_assert_int_eq(zmp_simulate_series(&v, &sc, in, a.n, keep, &b, &sb), ZMP_OK);
+    for (int k = 0; k < a.n; k++)
+        ck_assert(a.steer[k] == b.steer[k] && a.force[k] == b.force[k]);
+    ck_assert(sa.peak_now == sb.peak_now && sa.dev_rms == sb.dev_rms);
 }
 END_TEST
 

@@ -19,6 +19,7 @@ void zmpd_config_default(zmpd_config *c)
     c->horizon = 0.4; /* the paper's Fig. 5 case needs 0.33 s */
     c->ttl_steps = 20;
     zmp_guard_config_default(&c->guard);
+    zmp_mpc_config_default(&c->mpc);
     zmp_observer_config_default(&c->observer);
     c->model = ZMP_MODEL_ROLL;
     c->speeds = c->observer.speeds;
@@ -111,6 +112,7 @@ static const struct ikey {
     { "plausibility", "enabled", OFF(plaus.enabled), 0, 1 },
     { "plausibility", "samples", OFF(plaus.samples), 1, 1000 },
     { "plausibility", "gravity", OFF(plaus.gravity), 0, 1 },
+    { "mpc", "max_iter", OFF(mpc.max_iter), 1, 100000 },
 };
 static const dkey dkeys[] = {
     { "zmpd", "horizon", OFF(horizon), 0.0, 2.55 },
@@ -123,6 +125,9 @@ static const dkey dkeys[] = {
     { "guard", "brake_force_max", OFF(guard.brake_force_max), 0.0, 60000.0 },
     { "guard", "brake_tau", OFF(guard.brake_tau), 0.01, 2.0 },
     { "guard", "brake_duration", OFF(guard.brake_duration), 0.01, 60.0 },
+    { "mpc", "y_max", OFF(mpc.y_max), 0.1, 1.0 },
+    { "mpc", "rho", OFF(mpc.rho), 0.0, 1e4 },
+    { "mpc", "rho_brake", OFF(mpc.rho_brake), 1e-6, 1e6 },
     { "observer", "q_steer", OFF(observer.q_steer), 0.0, 1e12 },
     { "observer", "q_lateral", OFF(observer.q_lateral), 0.0, 1e15 },
     { "observer", "q_roll", OFF(observer.q_roll), 0.0, 1e15 },

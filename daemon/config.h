@@ -45,6 +45,8 @@ typedef struct zmpd_config {
     double horizon;                  /* preview T, s */
     int ttl_steps;                   /* preview intervals for TimeToLift */
     zmp_guard_config guard;          /* strategy, thresholds, duration, rest */
+    zmp_mpc_config mpc;              /* [mpc]: the MPC's bound and weights (mpc, brake+steer);
+                                        zmpd_mpc_config sets its horizon, period and limits */
     zmp_observer_config observer;    /* noise levels; dt = imu_period */
     zmp_model_kind model;
     zmp_grid speeds;   /* speed grid of tables and gains */

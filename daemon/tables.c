@@ -123,7 +123,7 @@ int zmpd_tables_build(zmpd_tables *m, const zmpd_config *c, char *err, size_t er
 
 int zmpd_mpc_config(const zmpd_config *c, const zmp_vehicle *v, zmp_mpc_config *mc)
 {
-    zmp_mpc_config_default(mc);
+    *mc = c->mpc; /* [mpc]: the bound, the weights, the iterations */
     /* zmpd's horizon H, in the MPC's steps; one decision per IMU sample */
     const long h = lround(c->horizon / mc->dt);
     mc->horizon = h < 1 ? 1 : (h > ZMP_MPC_N ? ZMP_MPC_N : (int)h);

@@ -89,6 +89,28 @@ override every file. See *zmpd*(8).
 	*brake+steer* the longest braking within one intervention (the MPC's
 	force then ramps down while it may still steer).
 
+# [mpc]
+
+The MPC of *strategy = mpc* and *brake+steer* (docs/mpc.md, docs/braking.md);
+its horizon is *horizon* in 0.02 s steps, one decision per IMU sample, its
+actuator limits *[limits]*'s.
+
+*y_max* = _Y_
+	The bound on the normalised |yZMP| over the horizon, 0.1 to 1 (0.9).
+
+*rho* = _W_
+	The weight of the steering rate against the deviation from the
+	driver's steering, 0 to 10000 (1).
+
+*rho_brake* = _W_
+	*brake+steer*: the weight of (kN of brake force)^2 against (degrees of
+	steering deviation)^2, 1e-6 to 1e6 (1).
+
+*max_iter* = _N_
+	ADMM iterations per decision before it falls back, 1 to 100000 (4000);
+	each costs about 2.5 us with *brake+steer* (1 us with *mpc*), so a
+	decision that reaches it can outlast the IMU period.
+
 # [limits]
 
 The authority of every request, applied after the guard.

@@ -22,6 +22,7 @@
 #include "frames.h"
 #include "trust.h"
 #include "sim_frames.h"
+#include "tables.h"
 #include "vectors.h"
 #include "zmp_dbc_vehicle.h"
 
@@ -768,6 +769,8 @@ static void test_config_example(void **state)
     assert_float_equal(c.observer.q_roll, d.observer.q_roll, 0);
     assert_float_equal(c.observer.r_lat_accel, d.observer.r_lat_accel, 0);
     assert_int_equal(c.speeds.n, d.speeds.n);
+    assert_true(c.mpc.y_max == d.mpc.y_max && c.mpc.rho == d.mpc.rho);
+    assert_true(c.mpc.rho_brake == d.mpc.rho_brake && c.mpc.max_iter == d.mpc.max_iter);
     assert_int_equal(zmpd_config_check(&c, err, sizeof err), 0);
 }
 
@@ -793,6 +796,30 @@ static void test_config_errors(void **state)
     assert_int_equal(c.guard.strategy, ZMP_STRATEGY_BRAKE);
     assert_int_equal(zmpd_config_check(&c, err, sizeof err), 0);
     assert_int_equal(zmpd_config_set(&c, "zmpd", "strategy", "counter-only", err, sizeof err), -1);
+    /* brake+steer runs; [mpc] reaches the MPC, [limits] lower its actuator */
+    assert_int_equal(zmpd_config_set(&c, "zmpd", "strategy", "brake+steer", err, sizeof err), 0);
+    assert_int_equal(c.guard.strategy, ZMP_STRATEGY_BRAKE_STEER);
+    assert_int_equal(zmpd_config_check(&c, err, sizeof err), 0);
+    assert_int_equal(zmpd_config_set(&c, "mpc", "y_max", "0.8", err, sizeof err), 0);
+    assert_int_equal(zmpd_config_set(&c, "mpc", "rho_brake", "3", err, sizeof err), 0);
+    assert_int_equal(zmpd_config_set(&c, "mpc", "max_iter", "500", err, sizeof err), 0);
+    assert_int_equal(zmpd_config_set(&c, "mpc", "y_max", "1.5", err, sizeof err), -1);
+    assert_non_null(strstr(err, "y_max: 1.5 outside [0.1, 1]"));
+    assert_int_equal(zmpd_config_set(&c, "mpc", "max_iter", "0", err, sizeof err), -1);
+    assert_int_equal(zmpd_config_set(&c, "mpc", "rho_brake", "0", err, sizeof err), -1);
+    {
+        zmp_vehicle v;
+        zmp_error ve;
+        assert_int_equal(zmp_vehicle_load(ZMP_SRCDIR "/vehicles/gmc2500-1989.ini", &v, &ve),
+                         ZMP_OK);
+        zmp_mpc_config mc;
+        double cap;
+        assert_int_equal(zmpd_mpc_config(&c, &v, &mc), ZMP_OK);
+        assert_int_equal(zmp_brake_force_cap(&v, &cap), ZMP_OK);
+        assert_true(mc.y_max == 0.8 && mc.rho_brake == 3.0 && mc.max_iter == 500);
+        assert_true(mc.brake == 1 && mc.brake_force_max == cap && mc.max_angle == 0.5);
+        assert_true(mc.brake_rate == cap / c.guard.brake_tau);
+    }
     assert_int_equal(zmpd_config_set(&c, "limits", "max_brake_force", "8000", err, sizeof err), 0);
     assert_float_equal(c.brake_limits.max, 8000.0, 0);
     assert_int_equal(zmpd_config_set(&c, "limits", "max_brake_rate", "5e4", err, sizeof err), 0);

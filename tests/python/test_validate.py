@@ -202,6 +202,31 @@ def test_mpc_prevents_lift_on_the_multibody_model(runner, vehicle):
     assert 0 < res.dev_peak < math.radians(3.0)
 
 
+def test_brake_steer_prevents_lift_on_the_multibody_model(runner, vehicle):
+    """brake+steer's decisions (the MPC with the brake force, made on the
+    linear model from the multibody state, the brake on the multibody wheel,
+    the MPC's model at the braked vehicle's speed) keep every multibody tire
+    loaded where the driver alone lifts one; with the brake made cheap (rho_b
+    0.1) it brakes harder, loses more speed and keeps less margin
+    (docs/validation.md: brake+steer)."""
+    from zmptools.validate.mpc import mpc_kw
+    m = Maneuver("evasive", 3.0, 0.6)
+    prof = m.profile(runner.params.steering.v_max)
+    alone = runner.run(prof, stop_at_lift=True, record=False)
+    res = {}
+    for rho_b in (None, 0.1):
+        r = MbRunner(vehicle)
+        r.mpc_kw = mpc_kw(vehicle, r, 0.9, True, rho_b)
+        res[rho_b] = r.run(prof, z.STRATEGY_BRAKE_STEER, 0.34, duration=alone.t_lift + 1.0,
+                           record=False)
+        assert res[rho_b].t_lift < 0 and res[rho_b].fallbacks == 0
+        assert 0 < res[rho_b].brake_peak <= z.brake_force_cap(vehicle) + 1.0
+    assert res[None].min_load_fraction > 0.1
+    assert res[0.1].brake_peak > 2 * res[None].brake_peak
+    assert res[0.1].speed_lost > res[None].speed_lost + 0.5
+    assert mb.LIFT_FRACTION < res[0.1].min_load_fraction < res[None].min_load_fraction
+
+
 def test_zmpd_defaults_keep_the_multibody_tires_loaded(runner, vehicle):
     """zmpd's shipped horizon and y_max, with its guard, on the two cells of
     the validated grid with the least margin (docs/validation.md: zmpd's

@@ -109,6 +109,13 @@ def _main(argv: Sequence[str] | None) -> int:
     q = sub.add_parser("mpc", help="the MPC strategy on both models: lift, margin, y_max")
     q.add_argument("--horizon", type=float, default=0.34, help="s (default 0.34)")
     q.add_argument("-o", "--output", default="-")
+    bs = sub.add_parser("brake+steer", help="the MPC with the brake force as a second "
+                                           "decision variable on both models: lift, margin, "
+                                           "y_max, speed lost")
+    bs.add_argument("--horizon", type=cli.number(0.02, 0.8), default=0.34, help="s (default 0.34)")
+    bs.add_argument("--rho-brake", type=cli.number(0.0, 1e6, lo_open=True), default=None,
+                    help="weight of (kN)^2 against (deg)^2 (default: the library's)")
+    bs.add_argument("-o", "--output", default="-", type=cli.output_path)
     d = sub.add_parser("defaults", help="zmpd's shipped settings on the contour grid, "
                                         "multibody vehicle: lift per cell")
     contour_grid_args(d)
@@ -166,7 +173,8 @@ def _main(argv: Sequence[str] | None) -> int:
             print_script_compare(compared)
         return 0
     if not args.cmd:
-        ap.error("a subcommand (table, contour, defaults, mpc, brake, trace) or --script FILE")
+        ap.error("a subcommand (table, contour, defaults, mpc, brake, brake+steer, trace) or "
+                 "--script FILE")
     runner = MbRunner(v, speed=args.speed, bank=math.radians(args.bank),
                       rate_limit=not args.no_rate_limit)
 
@@ -231,9 +239,9 @@ def _main(argv: Sequence[str] | None) -> int:
                 write_csv(rows, g)
         return 0
 
-    if args.cmd == "mpc":
+    if args.cmd in ("mpc", "brake+steer"):
         f = sys.stdout if args.output == "-" else open(args.output, "w")
-        mpc_table(v, args, f)
+        mpc_table(v, args, f, brake=args.cmd == "brake+steer")
         return 0
 
     m = up_slope(Maneuver("evasive", args.amplitude, args.frequency), runner.bank)

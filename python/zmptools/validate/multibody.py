@@ -12,6 +12,11 @@ from .maneuver import Maneuver, up_slope
 from .settings import BANK, DT, MPC_STEP, SETTLE_AFTER, SPEED
 
 
+# the strategies whose guard decides with the MPC, and those that brake
+PLANS = (z.STRATEGY_MPC, z.STRATEGY_BRAKE_STEER)
+BRAKES = (z.STRATEGY_BRAKE, z.STRATEGY_BRAKE_STEER)
+
+
 @dataclass
 class MbResult:
     t: list[float] = field(default_factory=list)
@@ -86,8 +91,9 @@ class MbRunner:
             g = z.GuardLogic(guard_cfg)
         else:
             g = self.guard(prof, strategy)
-        if strategy == z.STRATEGY_MPC:
-            # the MPC decides every sample of this loop, horizon = preview
+        if strategy in PLANS:
+            # the MPC decides every sample of this loop, horizon = preview;
+            # brake+steer: mpc_kw carries brake = 1 and its actuator
             g.attach_mpc(self.v, self.speed, z.mpc_config(
                 horizon=max(1, round(preview / MPC_STEP)), period=dt, **self.mpc_kw))
             self._mpc_speed = self.speed
@@ -134,7 +140,7 @@ class MbRunner:
         dt = self.dt
         k0, veh = start if start is not None else (0, self.vehicle())
         rows_p = self.rows(preview)
-        braking = g.g.cfg.strategy == z.STRATEGY_BRAKE
+        braking = g.g.cfg.strategy in BRAKES
         if braking:
             # the brake's moment held over the preview, at the vehicle's
             # falling speed: the linear model's rows through its stepper
@@ -154,6 +160,7 @@ class MbRunner:
             else:   # a script's varying speed: the stepper's rows at this speed
                 self.stepper.set_speed(speed)
                 yl, yp = self.stepper.yzmp(xl, u)
+            br = z.BrakeRequest()
             if braking:
                 br = g.brake(self.v, t)
                 veh.set_brake(br.side, br.force)
@@ -161,11 +168,14 @@ class MbRunner:
                 brake_rows.set_speed(max(veh.x[mb.S_U], 1.0))
                 yl, yp = brake_rows.yzmp_mz(xl, u, br.mz)
             if getattr(g, "mpc", None) is not None:
-                if abs(speed - self._mpc_speed) > z.MPC_SPEED_TOL:   # a series' speed
-                    g.set_mpc_speed(self.v, speed)
-                    self._mpc_speed = speed
+                # its model follows a series' speed, or the braked vehicle's
+                u_mpc = max(veh.x[mb.S_U], 1.0) if braking else speed
+                if abs(u_mpc - self._mpc_speed) > z.MPC_SPEED_TOL:
+                    g.set_mpc_speed(self.v, u_mpc)
+                    self._mpc_speed = u_mpc
                 driver, driver_next = drive(k)[0], drive(k + 1)[0]
-                out = g.step_input(t, yp, steer, driver, xl[1:5], bank)
+                # brake+steer plans from the signed force in effect
+                out = g.step_input(t, yp, steer, driver, xl[1:5], bank, br.side * br.force)
                 res.dev_peak = max(res.dev_peak, abs(g.command(t + dt, driver_next) - driver_next))
                 res.fallbacks += out.infeasible
             else:

@@ -1,6 +1,7 @@
 # make paper: every figure of the paper's section 4 and build/paper/REPORT.md,
 # from the zmp CLI's sweeps (python/zmptools/paper/).  Not part of make check:
-# it runs the full grids (about 10 s on two cores).
+# it runs the full grids (3.7 min on two shared cores, 110 s of it the
+# brake+steer sweep; REPORT.md lists every run's time).
 PAPER_DIR ?= $(O)/paper
 
 # The multibody comparison of issue 6 (python/validate.mk) runs after the

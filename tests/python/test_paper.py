@@ -85,6 +85,15 @@ def write_synthetic(data: Path) -> None:
     (data / "brake.csv").write_text("\n".join(
         [lines[0] + ",speed_lost_mps"]
         + [x + (",2.9" if ",found," in x else ",") for x in lines[1:]]) + "\n")
+    lines = sweep_csv(AMPS, FREQS, shift=-0.22).splitlines()
+    (data / "brake_steer.csv").write_text("\n".join(
+        [lines[0] + ",speed_lost_mps,brake_peak_n,t_brake_s"]
+        + [x + (",0.9,1500,3.0" if ",found," in x else ",,,") for x in lines[1:]]) + "\n")
+    (data / "bs_compare.csv").write_text(
+        "amplitude_deg,frequency_hz,min_preview_s,bs_peak,bs_lift,bs_dev_rms_deg,bs_dev_peak_deg,"
+        "bs_override_s,bs_speed_lost_mps,bs_brake_peak_n,bs_t_brake_s\n" + "".join(
+            f"{a},{f},0.30,0.83,0,{abs(a) * 0.57},{abs(a) * 0.8},3.5,1.2,1500,3.0\n"
+            for a in AMPS for f in FREQS))
     head = ("amplitude_deg,frequency_hz,min_preview_s,c1_peak,c1_lift,c1_dev_rms_deg,"
             "c1_dev_peak_deg,c1_override_s,mpc_peak,mpc_lift,mpc_dev_rms_deg,mpc_dev_peak_deg,"
             "mpc_override_s")
@@ -161,7 +170,7 @@ def test_cached_run_draws_every_figure_and_the_report(tmp_path):
     assert paper.main(["--out", str(out), "--cached", "--dpi", "40"]) == 0
     text = (out / "REPORT.md").read_text()
     pngs = sorted(p.name for p in out.glob("*.png"))
-    assert len(pngs) == 19
+    assert len(pngs) == 20
     assert "moose test, 70 km/h" in text
     for name in pngs:
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -171,6 +180,9 @@ def test_cached_run_draws_every_figure_and_the_report(tmp_path):
     assert "## The standard tests: fishhook and sine with dwell" in text
     assert "**Less intrusive (RMS deviation) in 20 of 20 cells**" in text
     assert "## Braking against steering" in text and "| 2.90 [2.90–2.90] |" in text
+    assert "## brake+steer against steering alone" in text
+    assert "**Less steering (RMS deviation) in 20 of 20 cells**" in text
+    assert "| at T*: speed lost, m/s | 0 | 1.20 [1.20–1.20] |" in text
 
 
 def test_sim_summary_and_driver_side():

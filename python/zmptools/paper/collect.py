@@ -56,6 +56,9 @@ class Data:
     mpc_compare: Cols | None = None               # columns of compare_csv
     brake: Grid | None = None                     # min preview with braking, the MPC grid
     brake_cols: Cols | None = None                # its sweep (speed_lost_mps)
+    bs_horizon: Grid | None = None                # min brake+steer horizon, the MPC grid
+    bs_cols: Cols | None = None                   # its sweep (speed_lost_mps, brake_peak_n, ...)
+    bs_compare: Cols | None = None                # brake+steer at #1's min preview (compare_csv)
     timings: dict[str, dict[str, Any]] = field(default_factory=dict)
     # True/False (corrected) -> columns; "lanes" -> the moose script's lanes
     moose: dict[Any, Any] = field(default_factory=dict)
@@ -131,6 +134,12 @@ def collect(r: Runner, root: Path) -> Data:
         veh["v1"], 1, MPC_AMPLITUDES, MPC_FREQUENCIES, "--strategy=brake")))
     require(d.brake_cols, "speed_lost_mps", "brake sweep")
     d.brake = Grid.from_sweep(d.brake_cols)
+    d.bs_cols = read_csv(r.run("brake_steer", sweep_args(
+        veh["v1"], 1, MPC_AMPLITUDES, MPC_FREQUENCIES, "--strategy=brake+steer")))
+    require(d.bs_cols, "speed_lost_mps", "brake+steer sweep")
+    d.bs_horizon = Grid.from_sweep(d.bs_cols)
+    d.bs_compare = read_csv(r.derived("bs_compare", lambda rr: compare_csv(
+        rr, veh["v1"], d.grids["grid1"], kinds=("bs",))))
     for corrected in (True, False):
         name = "moose70" + ("" if corrected else "_off")
         d.moose[corrected] = read_csv(r.derived(name, partial(_moose, root=root, corrected=corrected)))

@@ -1,7 +1,7 @@
 """Results that take several CLI runs each (kept as one derived CSV): the
 peak on each side against preview, correction #2 judged on the driver's
-side, MPC against correction #1 cell by cell, and the moose test in closed
-loop with the preview driver."""
+side, MPC and brake+steer against correction #1 cell by cell, and the moose
+test in closed loop with the preview driver."""
 from __future__ import annotations
 
 import os
@@ -20,6 +20,10 @@ SIDE_PREVIEWS = np.round(np.arange(0, 0.605, 0.01), 2)
 
 COMPARE_COLS = ("amplitude_deg,frequency_hz,min_preview_s,{s}_peak,{s}_lift,{s}_dev_rms_deg,"
                 "{s}_dev_peak_deg,{s}_override_s")
+# what each compared correction adds to `zmp sim --maneuver 1 --preview T*`
+# (the MPCs at T* rounded to their steps), and brake+steer's braking fields
+COMPARE_STRATEGY = {"c1": None, "mpc": "mpc", "bs": "brake+steer"}
+BRAKE_FIELDS = ("speed_lost_mps", "brake_peak_n", "t_brake_s")
 
 
 def parse_intrusion(text: str) -> tuple[float, float, float, float, bool]:
@@ -33,21 +37,36 @@ def parse_intrusion(text: str) -> tuple[float, float, float, float, bool]:
             "wheel lift at" in text)
 
 
-def compare_cell(r: "Runner", vehicle: str, a: float, f: float, t: float) -> str:
+def parse_braking(text: str) -> tuple[float, float, float]:
+    """(speed lost m/s, peak force N, time braking s) from a braked run's summary."""
+    m = re.search(r"braking ([0-9.]+) s, peak force ([0-9.]+) N, speed lost ([0-9.]+) m/s", text)
+    if not m:
+        raise ValueError(f"no braking in the sim summary: {text.strip()[:200]}")
+    return float(m.group(3)), float(m.group(2)), float(m.group(1))
+
+
+def compare_cell(r: "Runner", vehicle: str, a: float, f: float, t: float,
+                 kinds: tuple[str, ...] = ("c1", "mpc")) -> str:
     base = ["sim", f"--vehicle={vehicle}", "--maneuver=1", f"--amplitude={a}",
             f"--frequency={f}", f"--preview={t:.2f}", "--format=summary"]
     h = max(1, round(t / MPC_STEP)) * MPC_STEP
     out = []
-    for extra in ([], ["--strategy=mpc", f"--preview={h:.2f}"]):
-        pk, rms, dpk, ov, lift = parse_intrusion(r.run("", base + extra, keep=False))
+    for kind in kinds:
+        strat = COMPARE_STRATEGY[kind]
+        extra = [] if strat is None else [f"--strategy={strat}", f"--preview={h:.2f}"]
+        text = r.run("", base + extra, keep=False)
+        pk, rms, dpk, ov, lift = parse_intrusion(text)
         out += [f"{pk:.6f}", str(int(lift)), f"{rms:.6f}", f"{dpk:.6f}", f"{ov:.3f}"]
+        if kind == "bs":
+            lost, force, tb = parse_braking(text)
+            out += [f"{lost:.4f}", f"{force:.1f}", f"{tb:.3f}"]
     return ",".join(out)
 
 
-def compare_csv(r: "Runner", vehicle: str, g: Grid) -> str:
-    """Correction #1 at its min preview against the MPC with the same
-    horizon (rounded to its 0.02 s steps), on the MPC grid's cells where #1
-    finds a preview."""
+def compare_csv(r: "Runner", vehicle: str, g: Grid, kinds: tuple[str, ...] = ("c1", "mpc")) -> str:
+    """Correction #1 at its min preview against the MPCs (kinds: mpc,
+    bs = brake+steer) with the same horizon (rounded to their 0.02 s steps),
+    on the MPC grid's cells where #1 finds a preview."""
     from concurrent.futures import ThreadPoolExecutor
     amps = np.arange(-24, -1.9, 2.0)
     freqs = np.round(np.arange(0.15, 1.2001, 0.05), 3)
@@ -58,10 +77,11 @@ def compare_csv(r: "Runner", vehicle: str, g: Grid) -> str:
             if st == "found":
                 cells.append((float(a), float(f), t))
     with ThreadPoolExecutor(max_workers=r.jobs or os.cpu_count() or 1) as pool:
-        res = list(pool.map(lambda c: compare_cell(r, vehicle, *c), cells))
+        res = list(pool.map(lambda c: compare_cell(r, vehicle, c[0], c[1], c[2], kinds), cells))
     head = ",".join(["amplitude_deg,frequency_hz,min_preview_s"] + [
-        f"{s}_{k}" for s in ("c1", "mpc") for k in ("peak", "lift", "dev_rms_deg", "dev_peak_deg",
-                                                      "override_s")])
+        f"{s}_{k}" for s in kinds
+        for k in ("peak", "lift", "dev_rms_deg", "dev_peak_deg", "override_s")
+        + (BRAKE_FIELDS if s == "bs" else ())])
     return "\n".join([head] + [f"{a:g},{f:g},{t:.2f},{x}" for (a, f, t), x in zip(cells, res)]) + "\n"
 
 

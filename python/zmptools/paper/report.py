@@ -14,6 +14,7 @@ import numpy as np
 from .collect import Data
 from .csvdata import Grid, driver_side, point_preview
 from .figures.brake import brake_vs_c1, speed_lost
+from .figures.brake_steer import intrusion_ratios
 from .scenario import (AMPLITUDES, BAND, EXAMPLE, FREQUENCIES, SKID_HZ, SPEED_CASE, STANDARD,
                        STANDARD_BANK, STANDARD_CASE, WORST)
 
@@ -483,6 +484,57 @@ def brake_text(d: Data) -> list[str]:
             "correction #1 needs, and costs about 3 m/s of speed.", ""]
 
 
+def brake_steer_text(d: Data) -> list[str]:
+    """brake+steer against steering alone: cells prevented, the minimum
+    horizon, and at #1's minimum preview the steering intrusiveness and the
+    speed it costs."""
+    bs, mh, c, m = d.bs_horizon, d.mpc_horizon, d.bs_compare, d.mpc_compare
+    assert bs is not None and mh is not None and c is not None and m is not None
+    rollover = bs.mask("found") | bs.mask("not_preventable")
+    n = int(np.count_nonzero(rollover))
+    both = bs.mask("found") & mh.mask("found")
+    dh = (bs.preview - mh.preview)[both]
+    shorter, longer = int(np.count_nonzero(dh < -1e-9)), int(np.count_nonzero(dh > 1e-9))
+    assert d.bs_cols is not None
+    lost_min = speed_lost(bs, d.bs_cols)[both]
+    ib, im, rms, pk = intrusion_ratios(c, m)
+    ok = c["bs_lift"] < 0.5
+    less = int(np.count_nonzero(rms < 1.0))
+    return ["Beyond the paper: the strategy `brake+steer` (docs/braking.md) is the MPC with the "
+            "signed brake force of one front wheel as a second decision variable (cost ρ_b = 1 per kN² "
+            "beside the steering's per deg², the same |normalised yZMP| ≤ 0.9 rows; the force up to "
+            "0.9 × the static front wheel load, 8.1 kN, built up at most at that over τ = 0.12 s, "
+            "braking at most 3 s per override). The same assumptions as braking's (friction circle "
+            "ignored, no load transfer, the QP's prediction at the current speed). Every other cell of "
+            "the paper's grid: `zmp sweep --maneuver 1 --strategy brake+steer` against "
+            "`--strategy mpc` for the minimum horizon, and `zmp sim --maneuver 1 --strategy "
+            "brake+steer --preview T*` at correction #1's minimum preview T* (in the MPC's 0.02 s "
+            "steps) against the MPC's run of the section above.", "",
+            "| Measure | MPC (steering) | brake+steer |", "|---|---|---|",
+            f"| cells with rollover (uncorrected peak ≥ 1) | {n} | {n} |",
+            f"| cells prevented (peak < 0.98) within a 0.8 s horizon | {mh.count('found')}/{n} | "
+            f"{bs.count('found')}/{n} |",
+            f"| min horizon where both do, s, median [quartiles] | {q(mh.preview[both])} | "
+            f"{q(bs.preview[both])} |",
+            f"| cells with a shorter (longer) min horizon than mpc's | | {shorter} ({longer}) of "
+            f"{int(np.count_nonzero(both))} |",
+            f"| speed lost at the min horizon, m/s, median [quartiles] | 0 | {q(lost_min)} |",
+            f"| at T*: cells without wheel lift | {int(np.count_nonzero(m['mpc_lift'] < 0.5))}/"
+            f"{len(m['mpc_lift'])} | {int(np.count_nonzero(ok))}/{len(c['bs_lift'])} |",
+            f"| at T*: RMS deviation from the driver, deg | {q(m['mpc_dev_rms_deg'][im])} | "
+            f"{q(c['bs_dev_rms_deg'][ib])} |",
+            f"| at T*: peak deviation, deg | {q(m['mpc_dev_peak_deg'][im])} | "
+            f"{q(c['bs_dev_peak_deg'][ib])} |",
+            f"| at T*: speed lost, m/s | 0 | {q(c['bs_speed_lost_mps'][ok])} |",
+            f"| at T*: peak brake force, kN | 0 | {q(c['bs_brake_peak_n'][ok] / 1000.0)} |",
+            f"| at T*: time braking, s | 0 | {q(c['bs_t_brake_s'][ok])} |",
+            "", f"**Less steering (RMS deviation) in {less} of {rms.size} cells** where both prevent "
+            f"lift at T*; ratio brake+steer / mpc of the RMS deviation {q(rms)}, of the peak "
+            f"deviation {q(pk)} (median [quartiles]). The brake buys the driver's steering back with "
+            "speed; on the multibody vehicle the linear model's braking is optimistic "
+            "(docs/validation.md), which is why ρ_b keeps the brake the smaller part of the plan.", ""]
+
+
 def render(d: Data, figs: dict[str, str]) -> str:
     R = rows(d)
     out = ["# zmp against the paper, section 4", "",
@@ -513,6 +565,9 @@ def render(d: Data, figs: dict[str, str]) -> str:
         out += ["## MPC: the least intrusive correction", ""] + mpc_text(d)
     if d.brake is not None and d.brake_cols is not None:
         out += ["## Braking against steering", ""] + brake_text(d)
+    if (d.bs_horizon is not None and d.bs_cols is not None and d.bs_compare is not None
+            and d.mpc_horizon is not None and d.mpc_compare is not None):
+        out += ["## brake+steer against steering alone", ""] + brake_steer_text(d)
     out += ["## Inputs that differ from the paper's printed tables", "",
             "- `vehicles/gmc2500-1989.ini` swaps a and b of Table 2 (a = 1.459 m, b = 1.895 m): with the "
             "printed values the truck oversteers near its critical speed at 26.8 m/s and the Fig. 5 "
@@ -562,6 +617,8 @@ def render(d: Data, figs: dict[str, str]) -> str:
         "standard": "Min preview over amplitude × speed: NHTSA fishhook and FMVSS 126 sine with dwell",
         "mpc": "MPC against correction #1: intrusiveness and the minimum MPC horizon",
         "brake": "Braking against correction #1: minimum preview and the speed lost",
+        "brake_steer": "brake+steer against steering alone (mpc): cells prevented, minimum "
+                       "horizon, steering intrusiveness and the speed lost",
         "moose": "The ISO 3888-2 moose test at 70 km/h with the preview driver, with and "
                  "without correction #1 (scenarios/moose-70.toml; docs/scenarios.md)",
     }

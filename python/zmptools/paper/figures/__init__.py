@@ -16,6 +16,7 @@ from ..csvdata import driver_side, point_preview  # noqa: E402
 from ..scenario import BODE_PREVIEW, EXAMPLE  # noqa: E402
 from .bode import fig_bode  # noqa: E402
 from .brake import fig_brake  # noqa: E402
+from .brake_steer import fig_brake_steer  # noqa: E402
 from .contours import fig_contours  # noqa: E402
 from .lines import fig_lines  # noqa: E402
 from .moose import fig_moose  # noqa: E402
@@ -76,6 +77,10 @@ def make_figures(d: Data, out: Path, dpi: int = 150) -> dict[str, str]:
     if d.brake is not None and d.brake_cols is not None:
         save("brake", "brake_vs_correction1.png", fig_brake, d.brake, d.brake_cols,
              g["grid1"])
+    if (d.bs_compare is not None and d.bs_horizon is not None and d.mpc_compare is not None
+            and d.mpc_horizon is not None):
+        save("brake_steer", "brake_steer_vs_steering.png", fig_brake_steer, d.bs_compare,
+             d.mpc_compare, d.bs_horizon, d.mpc_horizon)
     if d.moose:
         save("moose", "fig19_moose_70.png", fig_moose, d.moose[True], d.moose[False],
              d.moose["lanes"])

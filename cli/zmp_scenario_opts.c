@@ -164,6 +164,24 @@ int cli_mpc_horizon(const char *cmd, double T, zmp_mpc_config *mc)
     return 0;
 }
 
+void cli_alt_sim_config(const zmp_scenario *s, const zmp_search_config *sc, double amplitude_deg,
+                        double frequency, zmp_strategy alt, const zmp_mpc_config *mc,
+                        const zmp_guard_config *gc, zmp_sim_config *c)
+{
+    zmp_sim_config_default(c);
+    c->scn = *s;
+    zmp_profile_default(&c->driver, sc->profile);
+    c->driver.amplitude = amplitude_deg * CLI_DEG;
+    c->driver.frequency = frequency;
+    c->strategy = alt;
+    c->threshold = sc->threshold;
+    c->correction_duration = sc->correction_duration;
+    c->mpc = alt == ZMP_STRATEGY_BRAKE ? NULL : mc;
+    c->brake_force_max = gc->brake_force_max;
+    c->brake_tau = gc->brake_tau;
+    c->brake_duration = gc->brake_duration;
+}
+
 /* Sweep and peaks: 1 and 2 are Eq. 26 with correction #1 or #2; the two
  * standard tests run with correction #1, as in zmp sim. */
 int cli_search_maneuver(const char *cmd, const char *man, zmp_search_config *sc)

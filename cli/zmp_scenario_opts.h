@@ -140,6 +140,14 @@ int cli_brake_check(const char *cmd, zmp_strategy alt, const zmp_mpc_config *mc,
 /* The MPC's horizon in steps for a preview (or horizon) of T seconds. */
 int cli_mpc_horizon(const char *cmd, double T, zmp_mpc_config *mc);
 
+/* The simulation of one cell (amplitude deg, frequency Hz) of a search
+ * (sc: its profile, threshold and correction length) under an alternative
+ * strategy alt, with mc (mpc, brake+steer; kept by pointer) and the brake
+ * actuator of gc (brake, brake+steer). */
+void cli_alt_sim_config(const zmp_scenario *s, const zmp_search_config *sc, double amplitude_deg,
+                        double frequency, zmp_strategy alt, const zmp_mpc_config *mc,
+                        const zmp_guard_config *gc, zmp_sim_config *c);
+
 /* --maneuver of sweep and peaks: 1, 2, fishhook or sine-dwell. */
 int cli_search_maneuver(const char *cmd, const char *man, zmp_search_config *sc);
 /* The profile's own frequency when none is given, or NULL. */

@@ -119,19 +119,9 @@ static void *sweep_worker(void *arg)
             rc = zmp_search_mpc_cell(j->v, &s, &p, j->mpc, j->sc.accept, &j->res[i]);
         } else if (rc == ZMP_OK && j->brake) {
             zmp_sim_config c;
-            zmp_sim_config_default(&c);
-            c.scn = s;
-            zmp_profile_default(&c.driver, j->sc.profile);
-            c.driver.amplitude = j->amps->v[ai] * CLI_DEG;
-            c.driver.frequency = j->freqs->v[fi];
-            c.threshold = j->sc.threshold;
-            c.correction_duration = j->sc.correction_duration;
-            c.brake_force_max = j->brake->brake_force_max;
-            c.brake_tau = j->brake->brake_tau;
-            c.brake_duration = j->brake->brake_duration;
+            cli_alt_sim_config(&s, &j->sc, j->amps->v[ai], j->freqs->v[fi], j->strategy, j->mpc,
+                               j->brake, &c);
             if (j->strategy == ZMP_STRATEGY_BRAKE_STEER) {
-                c.strategy = ZMP_STRATEGY_BRAKE_STEER;
-                c.mpc = j->mpc;
                 rc = zmp_search_horizon_cell(j->v, &c, j->sc.accept, &j->res[i], &j->at[i]);
             } else {
                 rc = zmp_search_brake_cell(j->v, &c, &j->sc, &j->res[i], &j->at[i]);

@@ -89,8 +89,11 @@ CSV (or text); messages and summaries go to standard error.
 	and the columns speed_lost_mps, brake_peak_n and t_brake_s describe
 	the run at that horizon.
 
-*peaks* *--vehicle* _FILE_ *--maneuver* 1|2 *--amplitude* _DEG_ *--frequency* _HZ_ [*--max-preview* _S_]
+*peaks* *--vehicle* _FILE_ *--maneuver* 1|2 *--amplitude* _DEG_ *--frequency* _HZ_ [*--max-preview* _S_] [*--strategy* mpc|brake|brake+steer]
 	Peak |yZMP| of the corrected run at every preview (the paper's Fig. 5).
+	With *--strategy* each row is a full simulation of that strategy (and
+	its options, as for *sim*): *brake* at every preview, *mpc* and
+	*brake+steer* at every horizon in 0.02 s steps (CSV horizon_s,peak_now).
 
 # COMMON OPTIONS
 

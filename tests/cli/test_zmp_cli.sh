@@ -49,6 +49,9 @@ bad=(
   "sweep --vehicle $V --maneuver 1 --amplitude 1 --frequency 0.5 --strategy brake+steer --mpc-max-angle 100|--mpc-max-angle"
   "sweep --vehicle $V --maneuver 1 --amplitude 1 --frequency 0.5 --brake-tau 0.2|--brake-tau"
   "peaks --vehicle $V --maneuver 1 --max-preview -1|--max-preview"
+  "peaks --vehicle $V --maneuver 1 --brake-tau 0.2|--brake-tau"
+  "peaks --vehicle $V --maneuver 1 --strategy brake+steer --rho-brake -1|--rho-brake"
+  "peaks --vehicle $V --maneuver 1 --strategy counter|--strategy"
   "table --vehicle $V --speeds 5:1e308:1e-300|--speeds"
   "table --vehicle $V --horizons 0:1:0|--horizons"
   "bode --vehicle $V --points 0|--points"
@@ -106,6 +109,19 @@ if ! "$ZMP" sweep --vehicle $V --maneuver 1 --amplitude -4 --frequency 0.9 --dt 
    [ "$(head -n1 "$OUT/bs_sweep.csv")" != "maneuver,speed_mps,bank_deg,amplitude_deg,frequency_hz,min_preview_s,status,peak_uncorrected,peak_at_min_preview,speed_lost_mps,brake_peak_n,t_brake_s" ] ||
    ! sed -n 2p "$OUT/bs_sweep.csv" | grep -q '^1:brake+steer,26.8,8,-4,0.9,0\.[0-9]*,found,'; then
   echo "FAIL: sweep --strategy brake+steer"; cat "$OUT/bs_sweep.csv" "$OUT/stderr"; fail=1
+fi
+# peaks of the other strategies: one full run per horizon (mpc, brake+steer)
+# or per preview (brake)
+"$ZMP" peaks --vehicle $V --maneuver 1 --amplitude -4 --frequency 0.9 --dt 0.01 \
+    --strategy brake+steer --max-preview 0.1 >"$OUT/bs_peaks.csv" 2>"$OUT/stderr"
+if [ "$(head -n1 "$OUT/bs_peaks.csv")" != "horizon_s,peak_now" ] ||
+   [ "$(wc -l < "$OUT/bs_peaks.csv")" -ne 6 ] || [ "$(sed -n 2p "$OUT/bs_peaks.csv" | cut -d, -f1)" != 0.02 ]; then
+  echo "FAIL: peaks --strategy brake+steer"; cat "$OUT/bs_peaks.csv" "$OUT/stderr"; fail=1
+fi
+"$ZMP" peaks --vehicle $V --maneuver 1 --amplitude -4 --frequency 0.9 --dt 0.01 \
+    --strategy brake --max-preview 0.05 >"$OUT/b_peaks.csv" 2>"$OUT/stderr"
+if [ "$(head -n1 "$OUT/b_peaks.csv")" != "preview_s,peak_now" ] || [ "$(wc -l < "$OUT/b_peaks.csv")" -ne 7 ]; then
+  echo "FAIL: peaks --strategy brake"; cat "$OUT/b_peaks.csv" "$OUT/stderr"; fail=1
 fi
 [ $fail -eq 0 ] && echo "zmp CLI: ${#bad[@]} bad invocations refused"
 exit $fail

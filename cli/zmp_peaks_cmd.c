@@ -35,10 +35,11 @@ static void peaks_help(FILE *f)
  * horizon (mpc, brake+steer) up to max_preview, printed only when all ran. */
 static int peaks_simulated(const zmp_vehicle *v, const zmp_scenario *s, const zmp_search_config *sc,
                            double amp, double freq, zmp_strategy alt, zmp_mpc_config *mc,
-                           const zmp_guard_config *gc, double max_preview)
+                           const zmp_guard_config *gc, int hold, double max_preview)
 {
     zmp_sim_config c;
     cli_alt_sim_config(s, sc, amp, freq, alt, mc, gc, &c);
+    c.mpc_hold_driver = hold;
     const int by_horizon = alt != ZMP_STRATEGY_BRAKE;
     const double step = by_horizon ? mc->dt : sc->preview_step;
     const int first = by_horizon ? 1 : 0;
@@ -75,7 +76,7 @@ int cmd_peaks(int argc, char **argv)
     so.max_preview = 1.0;
     const char *man = NULL;
     double amp = -8.5, freq = NAN;
-    int o, r;
+    int o, r, hold = 0;
     zmp_strategy alt = ZMP_STRATEGY_NONE; /* --strategy mpc, brake or brake+steer */
     zmp_mpc_config mc;
     zmp_mpc_config_default(&mc);
@@ -84,7 +85,7 @@ int cmd_peaks(int argc, char **argv)
     optind = 1;
     while ((o = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
         if ((r = cli_scen_opt("peaks", o, &so)) == 2 ||
-            (!r && (r = cli_mpc_opt("peaks", o, &alt, &mc, &bc)) == 2))
+            (!r && (r = cli_mpc_opt("peaks", o, &alt, &mc, &bc, &hold)) == 2))
             return 2;
         if (r)
             continue;
@@ -104,7 +105,7 @@ int cmd_peaks(int argc, char **argv)
     }
     zmp_search_config sc;
     zmp_search_config_default(&sc);
-    if (cli_search_maneuver("peaks", man, &sc) || cli_brake_check("peaks", alt, &mc, &bc))
+    if (cli_search_maneuver("peaks", man, &sc) || cli_brake_check("peaks", alt, &mc, &bc, hold))
         return 2;
     if (isnan(freq))
         freq = cli_default_frequency(&sc) ? atof(cli_default_frequency(&sc)) : 0.55;
@@ -118,7 +119,7 @@ int cmd_peaks(int argc, char **argv)
         return 2;
     sc.preview_max = so.max_preview;
     if (alt != ZMP_STRATEGY_NONE)
-        return peaks_simulated(&v, &s, &sc, amp, freq, alt, &mc, &bc, so.max_preview);
+        return peaks_simulated(&v, &s, &sc, amp, freq, alt, &mc, &bc, hold, so.max_preview);
     zmp_search_ctx *ctx = malloc(zmp_search_size());
     if (!ctx)
         return cli_error("peaks", "out of memory");

@@ -75,9 +75,15 @@ int cli_brakes(zmp_strategy s)
 }
 
 /* Returns 1 if handled, 0 if not a strategy option, 2 on error. */
-int cli_mpc_opt(const char *cmd, int o, zmp_strategy *alt, zmp_mpc_config *mc, zmp_guard_config *gc)
+int cli_mpc_opt(const char *cmd, int o, zmp_strategy *alt, zmp_mpc_config *mc, zmp_guard_config *gc,
+                int *hold)
 {
     switch (o) {
+    case OPT_MPCDRIVER:
+        if (strcmp(optarg, "live") && strcmp(optarg, "held"))
+            return cli_usage_error(cmd, "--mpc-driver is live or held");
+        *hold = !strcmp(optarg, "held");
+        return 1;
     case OPT_STRATEGY:
         if (zmp_strategy_parse(optarg, alt) != ZMP_OK || !cli_alt_strategy(*alt))
             return cli_usage_error(cmd, "--strategy is mpc, brake or brake+steer (the maneuver "
@@ -137,7 +143,7 @@ int cli_mpc_opt(const char *cmd, int o, zmp_strategy *alt, zmp_mpc_config *mc, z
 }
 
 int cli_brake_check(const char *cmd, zmp_strategy alt, const zmp_mpc_config *mc,
-                    const zmp_guard_config *gc)
+                    const zmp_guard_config *gc, int hold)
 {
     zmp_guard_config d;
     zmp_guard_config_default(&d);
@@ -150,6 +156,8 @@ int cli_brake_check(const char *cmd, zmp_strategy alt, const zmp_mpc_config *mc,
                                     "--strategy brake or brake+steer");
     if (alt != ZMP_STRATEGY_BRAKE_STEER && mc->rho_brake != md.rho_brake)
         return cli_usage_error(cmd, "--rho-brake needs --strategy brake+steer");
+    if (hold && alt != ZMP_STRATEGY_MPC && alt != ZMP_STRATEGY_BRAKE_STEER)
+        return cli_usage_error(cmd, "--mpc-driver needs --strategy mpc or brake+steer");
     return 0;
 }
 

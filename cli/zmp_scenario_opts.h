@@ -96,6 +96,7 @@ int cli_scen_build(const char *cmd, const cli_scen_opts *o, double speed, zmp_sc
         { "brake-tau", required_argument, 0, OPT_BRAKE_TAU },                                      \
         { "brake-duration", required_argument, 0, OPT_BRAKE_DURATION },                            \
         { "rho-brake", required_argument, 0, OPT_RHO_BRAKE },                                      \
+        { "mpc-driver", required_argument, 0, OPT_MPCDRIVER },                                     \
         { "mpc-max-angle", required_argument, 0, OPT_MPC_MAX_ANGLE },                              \
     {                                                                                              \
         "mpc-max-rate", required_argument, 0, OPT_MPC_MAX_RATE                                     \
@@ -113,6 +114,9 @@ int cli_scen_build(const char *cmd, const cli_scen_opts *o, double speed, zmp_sc
     "                     (default 35; zmpd: its [limits] max_angle, in rad)\n"                    \
     "  --mpc-max-rate DEG/S  MPC, brake+steer: its road-wheel rate (default 42.35, NHTSA's\n"      \
     "                     720 deg/s at the handwheel over 17:1; zmpd: max_rate, rad/s)\n"          \
+    "  --mpc-driver live|held  MPC, brake+steer: its target is the driver's live\n"                \
+    "                     steering (default), or held at its value before each\n"                  \
+    "                     take-over, as zmpd holds it\n"                                           \
     "  --rho-brake W      brake+steer: weight of (brake force in kN)^2 against\n"                  \
     "                     (steering deviation in deg)^2 (default: the library's)\n"                \
     "  --brake-force N    brake, brake+steer: force limit on the braked wheel, N\n"                \
@@ -130,13 +134,13 @@ int cli_alt_strategy(zmp_strategy s);
 int cli_brakes(zmp_strategy s);
 /* Returns 1 if handled, 0 if not a strategy option, 2 on error.  --strategy
  * sets *alt to MPC, BRAKE or BRAKE_STEER (mc->brake then 1); the brake
- * options go into gc's brake fields. */
-int cli_mpc_opt(const char *cmd, int o, zmp_strategy *alt, zmp_mpc_config *mc,
-                zmp_guard_config *gc);
+ * options go into gc's brake fields; --mpc-driver held sets *hold. */
+int cli_mpc_opt(const char *cmd, int o, zmp_strategy *alt, zmp_mpc_config *mc, zmp_guard_config *gc,
+                int *hold);
 /* 2 with a message if brake options were given without a braking strategy,
- * or --rho-brake without brake+steer. */
+ * --rho-brake without brake+steer, or --mpc-driver held without an MPC. */
 int cli_brake_check(const char *cmd, zmp_strategy alt, const zmp_mpc_config *mc,
-                    const zmp_guard_config *gc);
+                    const zmp_guard_config *gc, int hold);
 /* The MPC's horizon in steps for a preview (or horizon) of T seconds. */
 int cli_mpc_horizon(const char *cmd, double T, zmp_mpc_config *mc);
 

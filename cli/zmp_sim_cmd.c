@@ -39,9 +39,6 @@ static void sim_help(FILE *f)
                "  --correction-duration S  length of each correction (default 1/(2f))\n"
                "  --every N          print every Nth sample (default 1)\n" MPC_HELP
                "                     (its horizon is --preview, in steps of 0.02 s)\n"
-               "  --mpc-driver live|held  MPC, brake+steer: its target is the driver's live\n"
-               "                     steering (default), or held at its value before each\n"
-               "                     take-over, as zmpd holds it\n"
                "\n");
     /* Two strings: C11 promises 4095 characters to a literal. */
     fprintf(
@@ -256,7 +253,6 @@ int cmd_sim(int argc, char **argv)
         { "every", required_argument, 0, OPT_EVERY },
         { "format", required_argument, 0, OPT_FORMAT },
         MPC_OPTS,
-        { "mpc-driver", required_argument, 0, OPT_MPCDRIVER },
         { "input", required_argument, 0, OPT_INPUT },
         { "counter-amplitude", required_argument, 0, OPT_COUNTER_AMP },
         { "latch", required_argument, 0, OPT_LATCH },
@@ -282,21 +278,17 @@ int cmd_sim(int argc, char **argv)
         series_opt |= o == OPT_MAXPREV;
         dt_given |= o == OPT_DT;
         if ((r = cli_scen_opt("sim", o, &so)) == 2 ||
-            (!r && o != OPT_STRATEGY && (r = cli_mpc_opt("sim", o, &alt, &mc, &bc)) == 2))
+            (!r && o != OPT_STRATEGY &&
+             (r = cli_mpc_opt("sim", o, &alt, &mc, &bc, &hold_driver)) == 2))
             return 2;
         if (r)
             continue;
         switch (o) {
         case OPT_INPUT: io.path = optarg; break;
-        case OPT_MPCDRIVER:
-            if (strcmp(optarg, "live") && strcmp(optarg, "held"))
-                return cli_usage_error("sim", "--mpc-driver is live or held");
-            hold_driver = !strcmp(optarg, "held");
-            break;
         case OPT_STRATEGY: {
             zmp_strategy st;
             if (zmp_strategy_parse(optarg, &st) == ZMP_OK && cli_alt_strategy(st)) {
-                if (cli_mpc_opt("sim", o, &alt, &mc, &bc) == 2)
+                if (cli_mpc_opt("sim", o, &alt, &mc, &bc, &hold_driver) == 2)
                     return 2;
                 break;
             }
@@ -348,10 +340,8 @@ int cmd_sim(int argc, char **argv)
     }
     /* brake+steer is the MPC and the brake actuator at once */
     const int use_mpc = alt == ZMP_STRATEGY_MPC || alt == ZMP_STRATEGY_BRAKE_STEER;
-    if (cli_brake_check("sim", alt, &mc, &bc))
+    if (cli_brake_check("sim", alt, &mc, &bc, hold_driver))
         return 2;
-    if (hold_driver && (!use_mpc || nocorr))
-        return cli_usage_error("sim", "--mpc-driver needs --strategy mpc or brake+steer");
     if (io.path) {
         if (man || manoeuvre_opt)
             return cli_usage_error("sim", "--input takes its steering, speed and bank from "

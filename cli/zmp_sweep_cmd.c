@@ -78,8 +78,9 @@ typedef struct sweep_job {
     const cli_scen_opts *so;
     zmp_search_config sc;
     const zmp_mpc_config *mpc;     /* --strategy mpc, brake+steer: the MPC horizon search */
-    const zmp_guard_config *brake; /* --strategy brake, brake+steer: its actuator */
+    const zmp_guard_config *brake; /* the brake actuator (brake, brake+steer) */
     zmp_strategy strategy;         /* MPC, BRAKE, BRAKE_STEER or NONE (the maneuver's) */
+    int hold;                      /* --mpc-driver held */
     zmp_sim_summary *at;           /* brake, brake+steer: the run at the minimum */
     const cli_list *amps, *freqs, *speeds;
     zmp_search_result *res;
@@ -111,21 +112,15 @@ static void *sweep_worker(void *arg)
             rc = zmp_search_init(ctx, j->v, &s, &j->sc);
             speed_ready = rc == ZMP_OK ? si : -1;
         }
-        if (rc == ZMP_OK && j->strategy == ZMP_STRATEGY_MPC) {
-            zmp_profile p;
-            zmp_profile_default(&p, j->sc.profile);
-            p.amplitude = j->amps->v[ai] * CLI_DEG;
-            p.frequency = j->freqs->v[fi];
-            rc = zmp_search_mpc_cell(j->v, &s, &p, j->mpc, j->sc.accept, &j->res[i]);
-        } else if (rc == ZMP_OK && j->brake) {
+        if (rc == ZMP_OK && j->strategy != ZMP_STRATEGY_NONE) {
             zmp_sim_config c;
             cli_alt_sim_config(&s, &j->sc, j->amps->v[ai], j->freqs->v[fi], j->strategy, j->mpc,
                                j->brake, &c);
-            if (j->strategy == ZMP_STRATEGY_BRAKE_STEER) {
-                rc = zmp_search_horizon_cell(j->v, &c, j->sc.accept, &j->res[i], &j->at[i]);
-            } else {
+            c.mpc_hold_driver = j->hold;
+            if (j->strategy == ZMP_STRATEGY_BRAKE)
                 rc = zmp_search_brake_cell(j->v, &c, &j->sc, &j->res[i], &j->at[i]);
-            }
+            else
+                rc = zmp_search_horizon_cell(j->v, &c, j->sc.accept, &j->res[i], &j->at[i]);
         } else if (rc == ZMP_OK) {
             rc = zmp_search_cell(ctx, j->amps->v[ai] * CLI_DEG, j->freqs->v[fi], &j->res[i]);
         }
@@ -147,14 +142,14 @@ static double now_s(void)
 static int sweep_write(const sweep_job *j, const char *man, double bank_deg, int json)
 {
     int failed = 0;
-    const int bs = j->strategy == ZMP_STRATEGY_BRAKE_STEER;
+    const int bs = j->strategy == ZMP_STRATEGY_BRAKE_STEER, brakes = cli_brakes(j->strategy);
     const char *tag = j->strategy == ZMP_STRATEGY_NONE ? "" : zmp_strategy_name(j->strategy);
     if (json)
         printf("[\n");
     else
         printf("maneuver,speed_mps,bank_deg,amplitude_deg,frequency_hz,min_preview_s,status,"
                "peak_uncorrected,peak_at_min_preview%s%s\n",
-               j->brake ? ",speed_lost_mps" : "", bs ? ",brake_peak_n,t_brake_s" : "");
+               brakes ? ",speed_lost_mps" : "", bs ? ",brake_peak_n,t_brake_s" : "");
     for (long i = 0; i < j->total; i++) {
         const long per_speed = (long)j->amps->n * j->freqs->n;
         const double U = j->speeds->v[i / per_speed];
@@ -181,9 +176,9 @@ static int sweep_write(const sweep_job *j, const char *man, double bank_deg, int
                 printf("\"peak_at_min_preview\": %.6f", res->peak_at_min_preview);
             else
                 printf("\"peak_at_min_preview\": null");
-            if (j->brake && found)
+            if (brakes && found)
                 printf(", \"speed_lost_mps\": %.6f", j->at[i].speed_lost);
-            else if (j->brake)
+            else if (brakes)
                 printf(", \"speed_lost_mps\": null");
             if (bs && found)
                 printf(", \"brake_peak_n\": %.3f, \"t_brake_s\": %.3f", j->at[i].brake_peak,
@@ -199,7 +194,7 @@ static int sweep_write(const sweep_job *j, const char *man, double bank_deg, int
             printf(",%s,%.6f,", cli_search_status_name(res->status), res->peak_uncorrected);
             if (found)
                 printf("%.6f", res->peak_at_min_preview);
-            if (j->brake)
+            if (brakes)
                 printf(found ? ",%.6f" : ",", j->at[i].speed_lost);
             if (bs && found)
                 printf(",%.3f,%.3f", j->at[i].brake_peak, j->at[i].t_brake);
@@ -231,7 +226,7 @@ int cmd_sweep(int argc, char **argv)
     const long cores = sysconf(_SC_NPROCESSORS_ONLN);
     int jobs = cores < 1 ? 1 : cores > SWEEP_MAX_JOBS ? SWEEP_MAX_JOBS : (int)cores;
     zmp_strategy alt = ZMP_STRATEGY_NONE; /* --strategy mpc, brake or brake+steer */
-    int o, r;
+    int o, r, hold = 0;
     zmp_search_config sc;
     zmp_search_config_default(&sc);
     zmp_mpc_config mc;
@@ -245,7 +240,7 @@ int cmd_sweep(int argc, char **argv)
             continue;
         }
         if ((r = cli_scen_opt("sweep", o, &so)) == 2 ||
-            (!r && (r = cli_mpc_opt("sweep", o, &alt, &mc, &bc)) == 2))
+            (!r && (r = cli_mpc_opt("sweep", o, &alt, &mc, &bc, &hold)) == 2))
             return 2;
         if (r)
             continue;
@@ -276,7 +271,7 @@ int cmd_sweep(int argc, char **argv)
         default: return cli_usage_error("sweep", "bad option");
         }
     }
-    if (cli_search_maneuver("sweep", man, &sc) || cli_brake_check("sweep", alt, &mc, &bc))
+    if (cli_search_maneuver("sweep", man, &sc) || cli_brake_check("sweep", alt, &mc, &bc, hold))
         return 2;
     const int use_mpc = alt == ZMP_STRATEGY_MPC || alt == ZMP_STRATEGY_BRAKE_STEER;
     if (!freq_s)
@@ -317,8 +312,9 @@ int cmd_sweep(int argc, char **argv)
     j.so = &so;
     j.sc = sc;
     j.mpc = use_mpc ? &mc : NULL;
-    j.brake = cli_brakes(alt) ? &bc : NULL;
+    j.brake = &bc;
     j.strategy = alt;
+    j.hold = hold;
     j.amps = &amps;
     j.freqs = &freqs;
     j.speeds = &speeds;

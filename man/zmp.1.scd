@@ -87,7 +87,8 @@ CSV (or text); messages and summaries go to standard error.
 	column speed_lost_mps gives U0 - U(t_end) at that preview. With
 	*--strategy brake+steer* it is the fewest horizon steps, as for *mpc*,
 	and the columns speed_lost_mps, brake_peak_n and t_brake_s describe
-	the run at that horizon.
+	the run at that horizon. *--mpc-driver held* asks it of *zmpd*(8)'s
+	variant (the driver's steering held before each take-over).
 
 *peaks* *--vehicle* _FILE_ *--maneuver* 1|2 *--amplitude* _DEG_ *--frequency* _HZ_ [*--max-preview* _S_] [*--strategy* mpc|brake|brake+steer]
 	Peak |yZMP| of the corrected run at every preview (the paper's Fig. 5).

@@ -52,6 +52,8 @@ bad=(
   "peaks --vehicle $V --maneuver 1 --brake-tau 0.2|--brake-tau"
   "peaks --vehicle $V --maneuver 1 --strategy brake+steer --rho-brake -1|--rho-brake"
   "peaks --vehicle $V --maneuver 1 --strategy counter|--strategy"
+  "peaks --vehicle $V --maneuver 1 --strategy mpc --mpc-driver sometimes|--mpc-driver"
+  "sweep --vehicle $V --maneuver 1 --amplitude 1 --frequency 0.5 --mpc-driver held|--mpc-driver"
   "table --vehicle $V --speeds 5:1e308:1e-300|--speeds"
   "table --vehicle $V --horizons 0:1:0|--horizons"
   "bode --vehicle $V --points 0|--points"

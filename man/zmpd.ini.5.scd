@@ -107,9 +107,10 @@ actuator limits *[limits]*'s.
 	steering deviation)^2, 1e-6 to 1e6 (1).
 
 *max_iter* = _N_
-	ADMM iterations per decision before it falls back, 1 to 100000 (4000);
-	each costs about 2.5 us with *brake+steer* (1 us with *mpc*), so a
-	decision that reaches it can outlast the IMU period.
+	ADMM iterations per decision before it falls back, 1 to 100000 (4000).
+	The slowest decisions measured (daemon/README.md, make bench) cost 8 to
+	13 us an iteration with *brake+steer*: a few hundred outlast a 10 ms IMU
+	period.
 
 # [limits]
 

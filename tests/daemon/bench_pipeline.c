@@ -45,7 +45,7 @@ static int time_mpc(const char *vehicle, zmp_strategy s, int n, zmpd_sink sink)
         zmpd_monitor_init(&mon, &c, &tb, sink) != 0)
         return -1;
     static double t_us[MAXIN], cpu_us[MAXIN];
-    int k = 0;
+    int k = 0, it_max = 0;
     for (int i = 0; i < n; i++) {
         struct timespec a, b, ca, cb;
         clock_gettime(CLOCK_MONOTONIC, &a);
@@ -54,22 +54,26 @@ static int time_mpc(const char *vehicle, zmp_strategy s, int n, zmpd_sink sink)
         clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cb);
         clock_gettime(CLOCK_MONOTONIC, &b);
         if (in[i].id == 0x100) {
+            if (mon.guard.mpc_last.iterations > it_max)
+                it_max = mon.guard.mpc_last.iterations;
             cpu_us[k] = us(&ca, &cb);
             t_us[k++] = us(&a, &b);
         }
     }
-    const long qps = mon.mpc.solves, fallbacks = mon.mpc.infeasible + mon.mpc.not_converged;
+    const long qps = mon.mpc.solves, infeasible = mon.mpc.infeasible;
+    const long not_converged = mon.mpc.not_converged;
     const double iters = qps ? (double)mon.mpc.iterations / (double)qps : 0.0;
     zmpd_monitor_free(&mon);
     zmpd_tables_free(&tb);
     qsort(t_us, (size_t)k, sizeof t_us[0], by_value);
     qsort(cpu_us, (size_t)k, sizeof cpu_us[0], by_value);
     const int p99 = (int)(0.99 * (k - 1));
-    printf("zmpd pipeline, %s, open loop: %d IMU samples, %ld QPs (%.0f ADMM iterations on "
-           "average, %ld fell back), per IMU sample: wall median %.1f / p99 %.1f / max %.1f us, "
-           "thread CPU median %.1f / p99 %.1f / max %.1f us\n",
-           zmp_strategy_name(s), k, qps, iters, fallbacks, t_us[k / 2], t_us[p99], t_us[k - 1],
-           cpu_us[k / 2], cpu_us[p99], cpu_us[k - 1]);
+    printf("zmpd pipeline, %s, open loop: %d IMU samples, %ld QPs (ADMM iterations %.0f on "
+           "average, %d at most; %ld infeasible, %ld not converged), per IMU sample: wall "
+           "median %.1f / p99 %.1f / max %.1f us, thread CPU median %.1f / p99 %.1f / max %.1f "
+           "us\n",
+           zmp_strategy_name(s), k, qps, iters, it_max, infeasible, not_converged, t_us[k / 2],
+           t_us[p99], t_us[k - 1], cpu_us[k / 2], cpu_us[p99], cpu_us[k - 1]);
     return 0;
 }
 
@@ -114,8 +118,8 @@ int main(int argc, char **argv)
 
     /* mpc and brake+steer on the first 20 manoeuvres: the frames never
      * answer the correction (open loop), so the MPC intervenes through most
-     * of each, in states no correction recovers: the worst case, fallbacks
-     * (max_iter reached) included.  bench_mpc times the closed loop. */
+     * of each, in states no correction recovers: the worst case, infeasible
+     * QPs and long solves included.  bench_mpc times the closed loop. */
     static const zmp_strategy each[] = { ZMP_STRATEGY_MPC, ZMP_STRATEGY_BRAKE_STEER };
     for (int e = 0; e < 2; e++)
         if (time_mpc(vehicle, each[e], n_in / 15, sink) != 0)

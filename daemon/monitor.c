@@ -979,6 +979,9 @@ void zmpd_monitor_set_tables(zmpd_monitor *m, const zmpd_tables *tables)
     m->tables = tables;
     m->plaus.g = tables->vehicle.g;
     zmp_guard_reset(&m->guard);
+    /* The MPC's model is the old vehicle's at its speed: take the new one's
+     * at the next sample, not only once the speed has moved. */
+    m->mpc.speed = NAN;
 }
 
 void zmpd_monitor_log_stats(const zmpd_monitor *m)

@@ -1180,6 +1180,43 @@ static void test_brake_steer_released_on_lost_input(void **state)
     zmpd_monitor_free(&x->mon);
 }
 
+/* A reload (SIGHUP) swaps in a rebuilt vehicle: the MPC takes the new
+ * vehicle's model at the next sample, not when the speed next moves. */
+static void test_mpc_model_follows_a_reload(void **state)
+{
+    fixture *x = *state;
+    brake_steer_rerun(x);
+    const double U = x->mon.mpc.speed;
+    assert_true(isfinite(U));
+    double c_old[ZMP_NR_MAX];
+    memcpy(c_old, x->mon.mpc.c, sizeof c_old);
+    static zmpd_tables other;
+    zmpd_config c2 = x->cfg;
+    if (zfix_tables(&c2, ZMP_SRCDIR "/vehicles/gmc2500-1989-v2.ini", &other, "test_pipeline"))
+        fail_msg("no tables");
+    zmpd_monitor_set_tables(&x->mon, &other);
+    assert_true(isnan(x->mon.mpc.speed));
+    assert_int_equal(
+        zmp_mpc_set_speed_mz(&x->mon.mpc, &other.mpc_table, &other.mpc_mz_table, U, 0.05), ZMP_OK);
+    zmp_mpc fresh = { .slot = -1 };
+    zmp_mpc_config mc = x->mon.mpc.cfg;
+    assert_int_equal(zmp_mpc_init(&fresh, &mc), ZMP_OK);
+    assert_int_equal(zmp_mpc_set_speed_mz(&fresh, &other.mpc_table, &other.mpc_mz_table, U, 0.05),
+                     ZMP_OK);
+    double differs = 0.0;
+    for (int i = 0; i < fresh.nr; i++) {
+        assert_true(x->mon.mpc.c[i] == fresh.c[i] && x->mon.mpc.bd_mz[i] == fresh.bd_mz[i]);
+        for (int j = 0; j < fresh.nr; j++)
+            assert_true(x->mon.mpc.ad[i][j] == fresh.ad[i][j]);
+    }
+    for (int i = 0; i < fresh.nr; i++)
+        differs = fmax(differs, fabs(fresh.c[i] - c_old[i]));
+    assert_true(differs > 1e-3); /* the lowered CG's own model, not the old one */
+    zmp_mpc_release(&fresh);
+    zmpd_monitor_free(&x->mon);
+    zmpd_tables_free(&other);
+}
+
 /* A request that is not a number leaves the limiter as the last real one
  * left it: the next request is still held to the rate from there. */
 static void test_limiter_nan_keeps_the_rate(void **state)
@@ -1232,6 +1269,7 @@ int main(void)
         T(test_strategy_brake_steer),
         T(test_brake_steer_authority_limits),
         T(test_brake_steer_released_on_lost_input),
+        T(test_mpc_model_follows_a_reload),
         cmocka_unit_test(test_limiter_nan_keeps_the_rate),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

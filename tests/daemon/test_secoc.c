@@ -522,6 +522,7 @@ static void run_pipeline(zmpd_config *c, const zmpd_frame *in, int n, capture *o
         zmpd_monitor_frame(&mon, &in[i]);
     assert_int_equal(mon.total.auth_fail, 0);
     zmpd_auth_close(&auth);
+    zmpd_monitor_free(&mon); /* brake+steer's MPC gives its solver back */
     zmpd_tables_free(&tables);
 }
 
@@ -537,51 +538,60 @@ static void test_pipeline_signed(void **state)
     assert_int_equal(zsim_frames(&v, &sim, zsim_store_frame, &st), 0);
     n_in = st.n;
 
+    /* correction #1, and brake+steer: both its requests signed too */
+    static const zmp_strategy each[] = { ZMP_STRATEGY_RETURN, ZMP_STRATEGY_BRAKE_STEER };
     static zmpd_config c;
-    zmpd_config_default(&c);
-    snprintf(c.vehicle, sizeof c.vehicle, "%s", VEHICLE);
-    run_pipeline(&c, sim_in, n_in, &plain_out);
-
-    /* The vehicle signs its inputs with key 2, zmpd its outputs with 1. */
     const char *keys = write_file("pipe.keys", "1 " HEXKEY1 "\n2 " HEXKEY2 "\n", 0600);
     char err[300];
-    assert_int_equal(zmpd_config_set(&c, "secoc", "mode", "inputs+outputs", err, sizeof err), 0);
-    assert_int_equal(zmpd_config_set(&c, "secoc", "key_file", keys, err, sizeof err), 0);
-    assert_int_equal(zmpd_config_check(&c, err, sizeof err), 0);
     zmpd_secoc_key in_key, out_key;
     assert_int_equal(zmpd_secoc_key_init(&in_key, OTHER), 0);
     assert_int_equal(zmpd_secoc_key_init(&out_key, KEY), 0);
-    static zmpd_frame secured[MAXIN];
-    uint64_t fv[0x800] = { 0 };
-    for (int i = 0; i < n_in; i++) {
-        secured[i] = sim_in[i];
-        assert_int_equal(zmpd_secoc_sign(&in_key, &c.secoc.profile, sim_in[i].id, 0, sim_in[i].data,
-                                         ++fv[sim_in[i].id], &secured[i]),
-                         0);
-    }
-    run_pipeline(&c, secured, n_in, &signed_out);
+    for (int k = 0; k < 2; k++) {
+        zmpd_config_default(&c);
+        snprintf(c.vehicle, sizeof c.vehicle, "%s", VEHICLE);
+        c.guard.strategy = each[k];
+        run_pipeline(&c, sim_in, n_in, &plain_out);
 
-    /* Same answers, each now secured and authentic under the output key. */
-    assert_true(plain_out.n > 100);
-    assert_int_equal(signed_out.n, plain_out.n);
-    uint64_t last[0x800];
-    for (int i = 0; i < 0x800; i++)
-        last[i] = 0;
-    int corrections = 0;
-    for (int i = 0; i < plain_out.n; i++) {
-        const zmpd_frame *s = &signed_out.f[i];
-        assert_int_equal(s->id, plain_out.f[i].id);
-        assert_int_equal(s->flags, ZMPD_FRAME_FD);
-        assert_int_equal(s->len, 16);
-        uint64_t got;
-        uint8_t pl[8];
-        assert_int_equal(zmpd_secoc_verify(&out_key, &c.secoc.profile, s, last[s->id], &got, pl),
-                         ZMPD_SECOC_OK);
-        last[s->id] = got;
-        assert_memory_equal(pl, plain_out.f[i].data, 8);
-        corrections += s->id == ZMP_DBC_VEHICLE_ZMP_CORRECTION_FRAME_ID;
+        /* The vehicle signs its inputs with key 2, zmpd its outputs with 1. */
+        assert_int_equal(zmpd_config_set(&c, "secoc", "mode", "inputs+outputs", err, sizeof err),
+                         0);
+        assert_int_equal(zmpd_config_set(&c, "secoc", "key_file", keys, err, sizeof err), 0);
+        assert_int_equal(zmpd_config_check(&c, err, sizeof err), 0);
+        static zmpd_frame secured[MAXIN];
+        uint64_t fv[0x800] = { 0 };
+        for (int i = 0; i < n_in; i++) {
+            secured[i] = sim_in[i];
+            assert_int_equal(zmpd_secoc_sign(&in_key, &c.secoc.profile, sim_in[i].id, 0,
+                                             sim_in[i].data, ++fv[sim_in[i].id], &secured[i]),
+                             0);
+        }
+        run_pipeline(&c, secured, n_in, &signed_out);
+
+        /* Same answers, each now secured and authentic under the output key. */
+        assert_true(plain_out.n > 100);
+        assert_int_equal(signed_out.n, plain_out.n);
+        uint64_t last[0x800];
+        for (int i = 0; i < 0x800; i++)
+            last[i] = 0;
+        int corrections = 0, brakes = 0;
+        for (int i = 0; i < plain_out.n; i++) {
+            const zmpd_frame *s = &signed_out.f[i];
+            assert_int_equal(s->id, plain_out.f[i].id);
+            assert_int_equal(s->flags, ZMPD_FRAME_FD);
+            assert_int_equal(s->len, 16);
+            uint64_t got;
+            uint8_t pl[8];
+            assert_int_equal(
+                zmpd_secoc_verify(&out_key, &c.secoc.profile, s, last[s->id], &got, pl),
+                ZMPD_SECOC_OK);
+            last[s->id] = got;
+            assert_memory_equal(pl, plain_out.f[i].data, 8);
+            corrections += s->id == ZMP_DBC_VEHICLE_ZMP_CORRECTION_FRAME_ID;
+            brakes += s->id == ZMP_DBC_VEHICLE_ZMP_BRAKE_REQUEST_FRAME_ID;
+        }
+        assert_true(corrections > 0);
+        assert_true(each[k] == ZMP_STRATEGY_BRAKE_STEER ? brakes == corrections : brakes == 0);
     }
-    assert_true(corrections > 0);
 
     /* The plain inputs, or inputs signed with the output key, are all
      * dropped when inputs must be signed: no status, no correction. */
@@ -612,6 +622,7 @@ static void test_pipeline_signed(void **state)
     assert_int_equal(auth.rejected[ZMPD_SECOC_NOT_SECURED] + auth.rejected[ZMPD_SECOC_BAD_MAC],
                      (uint64_t)n_in);
     zmpd_auth_close(&auth);
+    zmpd_monitor_free(&mon);
     zmpd_tables_free(&tables);
     zmpd_secoc_key_free(&in_key);
     zmpd_secoc_key_free(&out_key);

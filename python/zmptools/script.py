@@ -181,15 +181,14 @@ class Table:
             self.fail(key, f"{v} is not a finite number")
         return v
 
-    def number(self, name: str, lo: float, hi: float, open_ends: bool = False) -> float | None:
+    def number(self, name: str, lo: float, hi: float) -> float | None:
         """A dimensionless number (a weight, a normalised bound): a bare key,
-        within [lo, hi], or (lo, hi) with open_ends."""
+        within [lo, hi]."""
         if name not in self.data:
             return None
         v = self._finite(name)
-        if not (lo < v < hi if open_ends else lo <= v <= hi):
-            self.fail(name, f"{v:g} outside " + (f"({lo:g}, {hi:g})" if open_ends
-                                                 else f"{lo:g}..{hi:g}"))
+        if not lo <= v <= hi:
+            self.fail(name, f"{v:g} outside {lo:g}..{hi:g}")
         return v
 
     def key_of(self, name: str, units: Sequence[str]) -> str:
@@ -301,8 +300,6 @@ class Guard:
     y_max: float | None = None
     rho: float | None = None
     rho_brake: float | None = None
-    # "file:line" of each key given, for a refusal after load (zmpd_ini)
-    where: dict[str, str] = field(default_factory=dict, repr=False)
 
     def strategy_code(self) -> int:
         return z.strategy_parse(self.strategy)
@@ -313,6 +310,8 @@ class Guard:
                "--correction-duration", repr(self.duration),
                "--counter-amplitude", repr(math.degrees(self.counter_amplitude)),
                "--latch", "1" if self.latch else "0"]
+        if self.strategy in PLANNING:   # zmpd's target: the driver held at the take-over
+            out += ["--mpc-driver", "held"]
         for opt, v in (("--brake-force", self.brake_force), ("--brake-tau", self.brake_tau),
                        ("--brake-duration", self.brake_duration), ("--y-max", self.y_max),
                        ("--mpc-rho", self.rho), ("--rho-brake", self.rho_brake)):
@@ -321,21 +320,20 @@ class Guard:
         return out
 
     def zmpd_ini(self, extra: str = "") -> str:
-        """The same guard for zmpd (strategy counter-only has no zmpd name).
-        zmpd's MPC has no weights to set: a script that sets them is refused
-        (ScriptError) rather than run by zmpd with others."""
-        for key, v in (("y_max", self.y_max), ("rho", self.rho), ("rho_brake", self.rho_brake)):
-            if v is not None:
-                raise ScriptError(f"{self.where.get(key, 'script')}: guard.{key}: zmpd has no "
-                                  f"setting for it (its MPC plans with the library's default); "
-                                  f"drop it to play the script in zmpd")
+        """The same guard for zmpd (strategy counter-only has no zmpd name):
+        [zmpd], [guard] with the brake actuator's keys given, and [mpc] with
+        the MPC's weights given (a key left out is zmpd's default, which is
+        the library's)."""
+        def keys(pairs: Sequence[tuple[str, float | None]]) -> str:
+            return "".join(f"{k} = {v!r}\n" for k, v in pairs if v is not None)
         strat = {"counter-only": "counter"}.get(self.strategy, self.strategy)
-        brake = "".join(f"{k} = {v!r}\n" for k, v in (
-            ("brake_force_max", self.brake_force), ("brake_tau", self.brake_tau),
-            ("brake_duration", self.brake_duration)) if v is not None)
+        brake = keys((("brake_force_max", self.brake_force), ("brake_tau", self.brake_tau),
+                      ("brake_duration", self.brake_duration)))
+        mpc = keys((("y_max", self.y_max), ("rho", self.rho), ("rho_brake", self.rho_brake)))
         return (f"[zmpd]\nstrategy = {strat}\nhorizon = {self.preview!r}\n{extra}"
                 f"[guard]\nlatch = {1 if self.latch else 0}\nduration = {self.duration!r}\n"
-                f"counter_amplitude = {self.counter_amplitude!r}\nclock = samples\n{brake}")
+                f"counter_amplitude = {self.counter_amplitude!r}\nclock = samples\n{brake}"
+                + (f"[mpc]\n{mpc}" if mpc else ""))
 
     def mpc_config(self, v: z.Vehicle | None = None) -> "z.MpcConfig":
         """The MPC of strategy mpc or brake+steer as `zmp sim --strategy`
@@ -375,6 +373,7 @@ class Guard:
                     setattr(g, f, v)
         if self.strategy in PLANNING:
             c.mpc = ctypes.pointer(self.mpc_config())   # the pointer keeps it alive
+            c.mpc_hold_driver = 1                       # as zmpd and closed_loop
         return c
 
 
@@ -382,7 +381,6 @@ def _guard_table(gt: Table, g: Guard) -> None:
     """[guard]: the strategy by the library's own names, each actuator or
     MPC key only where its strategy uses it, every range as `zmp sim` and
     zmpd take it."""
-    g.where = {k: f"{gt.ctx.file}:{gt.ctx.lines.of(gt.path + (k,))}" for k in gt.data}
     names = z.strategy_names()
     g.strategy = gt.text("strategy", names, default=g.strategy)
     try:   # a name in the table that this libzmp's guard does not run yet
@@ -418,11 +416,11 @@ def _guard_table(gt: Table, g: Guard) -> None:
             if v is not None and not lo <= v <= hi:
                 gt.fail(f"{name}_s", f"{v:g} s outside {lo:g}..{hi:g} s (zmpd's range)")
             setattr(g, name, v)
-    if only((("y_max", ()), ("rho", ())), PLANNING):
-        g.y_max = gt.number("y_max", 0.0, 10.0, open_ends=True)
-        g.rho = gt.number("rho", 0.0, 1e6)
+    if only((("y_max", ()), ("rho", ())), PLANNING):   # zmpd's [mpc] ranges
+        g.y_max = gt.number("y_max", 0.1, 1.0)
+        g.rho = gt.number("rho", 0.0, 1e4)
     if only((("rho_brake", ()),), ("brake+steer",)):
-        g.rho_brake = gt.number("rho_brake", 0.0, 1e6)
+        g.rho_brake = gt.number("rho_brake", 1e-6, 1e6)
     if g.strategy in PLANNING:
         h = mpc_steps(g.preview)
         dt = z.mpc_config().dt

@@ -52,15 +52,21 @@ def preview_row(cli: str, vehicle: str, path: Path, tmp: Path) -> str:
     s = S.load(path)
     rows = S.compile_series(s)
     held = [(t, d, rows[0][2], b) for t, d, _, b in rows]
+    # the series' preview search asks the open-loop corrections and the
+    # brake; the MPC's question is its horizon (zmp sweep --strategy)
+    mpc = s.guard.strategy in S.PLANNING
+    args = S.Guard().sim_args() if mpc else s.guard.sim_args()   # mpc: for the peak without
     res = []
     for name, series in (("profile", rows), ("held", held)):
         f = tmp / f"{path.stem}-{name}.csv"
         with open(f, "w") as out:
             S.write_csv(series, out)
-        res.append(min_preview(cli, vehicle, str(f), s.guard.sim_args()))
+        res.append(min_preview(cli, vehicle, str(f), args))
     speeds = [r[2] for r in rows]
 
     def cell(r: dict[str, str]) -> str:
+        if mpc:
+            return f"{s.guard.strategy}: a horizon (zmp sweep)"
         if r["status"] != "found":
             return r["status"].replace("_", " ")
         return f"{float(r['min_preview_s']):.2f} s ({float(r['peak_at_min_preview']):.3f})"

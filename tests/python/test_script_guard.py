@@ -10,6 +10,7 @@ import pytest
 
 from conftest import ROOT
 from test_script import ENV, PY, compile_to, zmp_sim
+from test_script_zmpd import ZMPD
 from zmptools import lib as z
 from zmptools import script as S
 
@@ -91,26 +92,43 @@ def test_zmpd_config_of_a_brake_script(tmp_path):
     assert S.load(p).guard.sim_args()[-2:] == ["--brake-force", "5000.0"]
 
 
-def test_mpc_script_plays_in_zmp_sim_as_through_lib(tmp_path):
+def test_mpc_script_is_one_run_in_zmp_sim_the_series_and_the_closed_loop(tmp_path):
+    """strategy mpc with its weights: zmp sim --input with --sim-args, the
+    series through lib.py and the library's closed loop are one run, the
+    MPC's target the driver held at each take-over as zmpd holds it."""
     p = script(tmp_path, 'strategy = "mpc"\npreview_s = 0.4\ny_max = 0.85\nrho = 2\n')
     s, csv = compile_to(p, tmp_path)
-    assert s.guard.sim_args()[-4:] == ["--y-max", "0.85", "--mpc-rho", "2.0"]
-    peak, _ = summary(zmp_sim("--input", str(csv), *s.guard.sim_args(),
-                              "--format", "summary").stdout)
-    _, summ = z.simulate_series(s.vehicle, s.guard.config(s.dt),
-                                [r[1:] for r in S.compile_series(s)])
+    args = s.guard.sim_args()
+    assert args[-6:] == ["--mpc-driver", "held", "--y-max", "0.85", "--mpc-rho", "2.0"]
+    peak, _ = summary(zmp_sim("--input", str(csv), *args, "--format", "summary").stdout)
+    samples, summ = z.simulate_series(s.vehicle, s.guard.config(s.dt),
+                                      [r[1:] for r in S.compile_series(s)])
     assert summ.peak_now == pytest.approx(peak, abs=1e-4) and summ.mpc_solves > 0
     assert peak < 0.85 + 0.01
-    # the library's closed loop holds the driver at the take-over, as zmpd does
-    assert S.closed_loop(s).peak() < 0.9
+    loop = S.closed_loop(s)
+    assert max(abs(a["yzmp_now"] - b["yzmp"]) for a, b in zip(samples, loop.rows)) < 1e-12
+    assert max(abs(a["steer"] - b["steer"]) for a, b in zip(samples, loop.rows)) < 1e-12
 
 
-def test_zmpd_refuses_mpc_weights_it_has_no_setting_for(tmp_path):
-    p = script(tmp_path, 'strategy = "mpc"\ny_max = 0.8\n')
-    with pytest.raises(S.ScriptError, match=rf"^{p}:7: guard.y_max: zmpd has no setting"):
-        S.load(p).guard.zmpd_ini()
-    r = subprocess.run(PY + [str(p), "--zmpd-config"], capture_output=True, text=True, env=ENV)
-    assert r.returncode == 2 and r.stderr.count("\n") == 1 and ":7: guard.y_max:" in r.stderr
+def test_zmpd_config_of_an_mpc_script_and_zmpd_takes_it(tmp_path):
+    """The MPC's weights go to zmpd's [mpc]; zmpd plays the script's frames
+    with that config (zmpd --replay) and intervenes."""
+    from zmptools.dbc import Codec
+    from zmptools.replay import write_log
+    from zmptools.scenario import Scenario
+    p = script(tmp_path, 'strategy = "brake+steer"\npreview_s = 0.4\ny_max = 0.8\n'
+                         'rho_brake = 0.5\nbrake_tau_s = 0.15\n')
+    ini = S.load(p).guard.zmpd_ini()
+    assert ini.endswith("[mpc]\ny_max = 0.8\nrho_brake = 0.5\n") and "brake_tau = 0.15\n" in ini
+    assert "[mpc]" not in S.load(script(tmp_path, 'strategy = "mpc"\n', "d.toml")).guard.zmpd_ini()
+    cfg, log, out = tmp_path / "zmpd.ini", tmp_path / "in.log", tmp_path / "out.log"
+    cfg.write_text(ini)
+    write_log(str(log), Scenario.from_script(str(p), Codec()).frames(), "vcan0")
+    r = subprocess.run([ZMPD, "--replay", str(log), "-o", str(out), "-m",
+                        str(ROOT / "vehicles" / "gmc2500-1989.ini"), "-c", str(cfg)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "0C1#" in out.read_text()      # ZMP_BRAKE_REQUEST: zmpd braked
 
 
 def test_strategy_names_are_the_librarys():
@@ -146,9 +164,11 @@ BAD_GUARDS = [
      ":7: guard.y_max: only with strategy mpc or brake+steer (this one is brake)"),
     ("rho_brake with mpc", 'strategy = "mpc"\nrho_brake = 1',
      ":7: guard.rho_brake: only with strategy brake+steer (this one is mpc)"),
-    ("y_max range", 'strategy = "mpc"\ny_max = 0', ":7: guard.y_max: 0 outside (0, 10)"),
+    ("y_max range", 'strategy = "mpc"\ny_max = 0', ":7: guard.y_max: 0 outside 0.1..1"),
+    ("rho_brake zero", 'strategy = "brake+steer"\nrho_brake = 0',
+     ":7: guard.rho_brake: 0 outside 1e-06..1e+06"),
     ("y_max string", 'strategy = "mpc"\ny_max = "high"', ":7: guard.y_max: 'high' is not a number"),
-    ("rho negative", 'strategy = "mpc"\nrho = -1', ":7: guard.rho: -1 outside 0..1e+06"),
+    ("rho negative", 'strategy = "mpc"\nrho = -1', ":7: guard.rho: -1 outside 0..10000"),
     ("mpc horizon", 'strategy = "mpc"\npreview_s = 1.0',
      ":7: guard.preview_s: the MPC's horizon is 0.02 to 0.8 s (steps of 0.02 s)"),
 ]
@@ -186,10 +206,9 @@ def test_brake_steer_is_taken_once_the_librarys_guard_runs_it(tmp_path):
 
 def test_brake_steer_paper_case_in_zmp_sim_the_series_and_the_closed_loop(tmp_path):
     """The paper's case with [guard] strategy = "brake+steer" at its 0.33 s
-    (17 MPC steps, the CLI's lround: round() would give 16): zmp sim --input
-    and the series through lib.py are one run; the library's closed loop,
-    the driver held at the take-over as zmpd holds it, also keeps the wheels
-    down, and both brake and steer."""
+    (17 MPC steps, the CLI's lround: round() would give 16): zmp sim --input,
+    the series through lib.py and the library's closed loop are one run; it
+    keeps the wheels down, and both brakes and steers."""
     text = (ROOT / "scenarios" / "paper-case-1.toml").read_text()
     p = tmp_path / "paper-bs.toml"
     p.write_text(text.replace('strategy = "return"', 'strategy = "brake+steer"'))
@@ -205,6 +224,8 @@ def test_brake_steer_paper_case_in_zmp_sim_the_series_and_the_closed_loop(tmp_pa
     loop = S.closed_loop(s)
     assert loop.peak() < 0.95
     assert max(r["brake_force"] for r in loop.rows) > 0
+    # the MPC's target the driver held at the take-over in both (zmpd's)
+    assert loop.peak() == pytest.approx(summ.peak_now, abs=1e-12)
     assert any(r["steer"] != r["driver"] for r in loop.rows)
     assert loop.rows[-1]["speed"] < loop.rows[0]["speed"] - 0.1
 

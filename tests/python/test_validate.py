@@ -277,6 +277,21 @@ def test_mpc_script_on_both_models(tmp_path, capsys):
     assert r["corrected"]["mb_min_load"] > mb.LIFT_FRACTION
 
 
+def test_brake_steer_script_on_both_models(capsys):
+    """zmp-validate --script of the shipped brake+steer script: the
+    multibody vehicle decides with the script's brake+steer MPC (the brake
+    on its wheel, the driver held at the take-over as the linear series
+    holds it) and keeps its tires loaded where the driver alone lifts one."""
+    import json
+    from zmptools.validate import main
+    assert main(["--vehicle", str(VANAGON), "--script",
+                 str(ROOT / "scenarios" / "paper-case-brake-steer.toml"), "--format", "json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["uncorrected"]["mb_t_lift"] >= 0 and r["uncorrected"]["lin_t_lift"] >= 0
+    assert r["corrected"]["lin_t_lift"] < 0 and r["corrected"]["mb_t_lift"] < 0
+    assert r["corrected"]["mb_min_load"] > 0.1
+
+
 def test_brake_on_both_models(vehicle, runner):
     """zmp-validate brake on one cell: the linear model's preview for
     braking, then the multibody vehicle braked by the same guard at it.  The

@@ -115,28 +115,30 @@ class MbRunner:
                                             record=False)
 
     def run_series(self, series: Sequence[tuple[float, float, float]], guard_cfg: z.GuardConfig,
-                   preview: float, record: bool = True,
-                   mpc: z.MpcConfig | None = None) -> MbResult:
+                   preview: float, record: bool = True, mpc: z.MpcConfig | None = None,
+                   hold_driver: bool = False) -> MbResult:
         """The multibody vehicle playing a sampled series [(steer, speed,
         bank)] under the library's guard: its speed hold follows each
         sample's speed, its road-plane gravity each sample's bank, and the
-        preview rows are the linear model's at that speed.  Strategy mpc:
-        the MPC of mpc decides every step, at the parameter set's steering
-        rate limit, its model following the speed."""
+        preview rows are the linear model's at that speed.  Strategy mpc or
+        brake+steer: the MPC of mpc decides every step, at the parameter
+        set's steering rate limit, its model following the speed, its target
+        the driver's steering (hold_driver: held at each take-over, zmpd's)."""
         self.stepper = z.Stepper(self.v, self.dt, preview, series[0][1])
         g = z.GuardLogic(guard_cfg)
-        if guard_cfg.strategy == z.STRATEGY_MPC:
+        if guard_cfg.strategy in PLANS:
             mc = mpc if mpc is not None else z.mpc_config(
                 horizon=max(1, round(preview / MPC_STEP)))
             mc.period, mc.max_rate = self.dt, self.params.steering.v_max
             g.attach_mpc(self.v, series[0][1], mc)
             self._mpc_speed = series[0][1]
         return self._loop(lambda k: series[min(k, len(series) - 1)], len(series),
-                          g, preview, False, record, None, 0.5)
+                          g, preview, False, record, None, 0.5, hold_driver)
 
     def _loop(self, drive: Callable[[int], tuple[float, float, float]], n: int, g: z.GuardLogic,
               preview: float, stop_at_lift: bool, record: bool,
-              start: tuple[int, mb.MultibodyVehicle] | None, after_lift: float) -> MbResult:
+              start: tuple[int, mb.MultibodyVehicle] | None, after_lift: float,
+              hold_driver: bool = False) -> MbResult:
         dt = self.dt
         k0, veh = start if start is not None else (0, self.vehicle())
         rows_p = self.rows(preview)
@@ -148,6 +150,7 @@ class MbRunner:
             brake_rows.add_yaw_moment()
         res = MbResult()
         t_end = None
+        held = 0.0   # the driver's steering before the MPC's take-over
         for k in range(k0, n):
             t = k * dt
             steer = veh.steer
@@ -174,8 +177,11 @@ class MbRunner:
                     g.set_mpc_speed(self.v, u_mpc)
                     self._mpc_speed = u_mpc
                 driver, driver_next = drive(k)[0], drive(k + 1)[0]
+                if g.g.state != z.GUARD_MPC:
+                    held = steer
                 # brake+steer plans from the signed force in effect
-                out = g.step_input(t, yp, steer, driver, xl[1:5], bank, br.side * br.force)
+                out = g.step_input(t, yp, steer, held if hold_driver else driver, xl[1:5], bank,
+                                   br.side * br.force)
                 res.dev_peak = max(res.dev_peak, abs(g.command(t + dt, driver_next) - driver_next))
                 res.fallbacks += out.infeasible
             else:

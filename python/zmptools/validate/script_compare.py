@@ -34,8 +34,9 @@ def script_compare(v: z.Vehicle, path: str, rate_limit: bool = True) -> dict[str
         if strat is not None:
             cfg.guard.strategy = strat
         _, ls = z.simulate_series(v, cfg, series)
-        mpc = sc.guard.mpc_config() if cfg.guard.strategy == z.STRATEGY_MPC else None
-        mr = runner.run_series(series, cfg.guard, sc.guard.preview, record=False, mpc=mpc)
+        mpc = sc.guard.mpc_config(v) if sc.guard.strategy in S.PLANNING else None
+        mr = runner.run_series(series, cfg.guard, sc.guard.preview, record=False, mpc=mpc,
+                               hold_driver=bool(cfg.mpc_hold_driver))
         out[label] = {"lin_peak": ls.peak_now, "lin_t_lift": ls.t_lift,
                       "lin_t_trigger": ls.t_trigger, "mb_peak": mr.peak,
                       "mb_t_lift": mr.t_lift, "mb_t_trigger": mr.t_trigger,

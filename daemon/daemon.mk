@@ -279,9 +279,12 @@ $(FUZZ_DIR)/fuzz_secoc: tests/fuzz/fuzz_secoc.c daemon/secoc.c daemon/crypto.c $
 
 FUZZ_ZMPD_SRC := daemon/frames.c daemon/trust.c daemon/plausibility.c daemon/authority.c daemon/crc.c daemon/log.c \
     daemon/config.c daemon/monitor.c daemon/tables.c daemon/crypto.c daemon/secoc.c daemon/secoc_files.c daemon/auth.c
-$(FUZZ_DIR)/fuzz_monitor: tests/fuzz/fuzz_monitor.c tests/daemon/zmpd_fixture.c $(FUZZ_ZMPD_SRC) $(FUZZ_DIR)/gen/zmp_dbc.c $(FUZZ_BIND) $(LIB_SRC) $(OSQP_SRC)
+# The MPC's solver is left out of the coverage feedback (tests/fuzz/coverage-ignore.txt).
+$(FUZZ_DIR)/fuzz_monitor: tests/fuzz/fuzz_monitor.c tests/daemon/zmpd_fixture.c $(FUZZ_ZMPD_SRC) $(FUZZ_DIR)/gen/zmp_dbc.c $(FUZZ_BIND) $(LIB_SRC) $(OSQP_SRC) \
+        tests/fuzz/coverage-ignore.txt
 	$(FUZZ_CC) $(FUZZ_FLAGS) $(OSQP_INC) -I$(OSQP_GEN)/inc/private -DZMP_SRCDIR=\"$(CURDIR)\" \
-	    -o $@ $^ $(INIH_LIBS) $(DL_LIBS) -lm
+	    -fsanitize-coverage-ignorelist=tests/fuzz/coverage-ignore.txt \
+	    -o $@ $(filter %.c,$^) $(INIH_LIBS) $(DL_LIBS) -lm
 
 # The config file through the shared line reader (lib/inifile.c).
 $(FUZZ_DIR)/fuzz_config: tests/fuzz/fuzz_config.c daemon/config.c daemon/log.c daemon/frames.c daemon/crc.c \

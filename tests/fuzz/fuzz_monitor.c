@@ -55,6 +55,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         zmpd_config_default(&cfg);
         /* brake+steer's tables (the moment's and the MPC's too) serve all */
         cfg.guard.strategy = ZMP_STRATEGY_BRAKE_STEER;
+        /* Wild states keep the QP from converging: a few iterations reach
+         * the same fallback path, and the fuzzer looks at the pipeline's
+         * invariants, not at the plans (40x the inputs per second). */
+        cfg.mpc.max_iter = 50;
         if (zfix_tables(&cfg, ZMP_SRCDIR "/vehicles/gmc2500-1989.ini", &tables, "fuzz_monitor"))
             abort();
         ready = 1;

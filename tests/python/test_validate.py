@@ -243,6 +243,15 @@ def test_zmpd_defaults_keep_the_multibody_tires_loaded(runner, vehicle):
         assert row["return_min_load"] > 0.08 and row["mpc_min_load"] > 0.08
 
 
+def test_zmpd_brake_steer_defaults_on_the_cell_with_the_least_margin(runner, vehicle):
+    """zmpd's shipped settings with strategy brake+steer (y_max 0.9, the
+    library's rho_brake) on 8 deg, 0.6 Hz, where its margin is the smallest
+    of the grid (docs/validation.md: 13.0 % of static): no lift, it brakes."""
+    rows = defaults_grid(vehicle, MbRunner(vehicle), [8.0], [0.6], brake_steer=True)
+    assert rows[0]["driver_lift"] and not rows[0]["bs_lift"]
+    assert rows[0]["bs_min_load"] > 0.1 and rows[0]["bs_brake_peak"] > 0
+
+
 def test_script_compare_through_the_command_line(capsys):
     """zmp-validate --script: the fishhook script on both models, through
     main() (the split into modules once broke its import): the driver alone

@@ -123,6 +123,8 @@ def _main(argv: Sequence[str] | None) -> int:
                    help="s (default 0.4, zmpd's)")
     d.add_argument("--y-max", type=cli.number(0.05, 2.0), default=ZMPD_Y_MAX,
                    help="MPC bound (default 0.9, zmpd's)")
+    d.add_argument("--brake-steer", action="store_true",
+                   help="also zmpd --strategy brake+steer (its [mpc] defaults)")
     d.add_argument("--csv", default=None, type=cli.output_path, help="also write the rows")
     b = sub.add_parser("brake", help="the brake strategy on both models over the contour grid: "
                                      "the linear preview for braking, lift on the multibody")
@@ -222,12 +224,13 @@ def _main(argv: Sequence[str] | None) -> int:
         t0 = time.perf_counter()
         rows = defaults_grid(v, runner, parse_list(args.amplitudes),
                              parse_list(args.frequencies), args.horizon, args.y_max,
-                             log=sys.stderr)
+                             log=sys.stderr, brake_steer=args.brake_steer)
         print_defaults(rows, args.horizon, args.y_max, time.perf_counter() - t0)
         if args.csv:
             with open(args.csv, "w", newline="") as g:
                 write_csv(rows, g)
-        return 0 if not any(r["return_lift"] or r["mpc_lift"] for r in rows) else 1
+        return 0 if not any(r["return_lift"] or r["mpc_lift"] or r.get("bs_lift")
+                            for r in rows) else 1
 
     if args.cmd == "brake":
         t0 = time.perf_counter()

@@ -449,6 +449,17 @@ static double sign(double v)
     return v >= 0.0 ? 1.0 : -1.0;
 }
 
+/* The sign of an input's effect on yZMP at step `at`, or where it has none
+ * there (roll_lag: no direct steering weight now) at the first step after
+ * it where it has: sign(0) would pick a side at random. */
+static double gain_sign(const double gain[N + 1], int at)
+{
+    for (int k = at; k <= N; k++)
+        if (gain[k] != 0.0)
+            return sign(gain[k]);
+    return 1.0;
+}
+
 /* One decision (zmp_mpc_step and zmp_mpc_step_brake); the brake terms are
  * there only on a brake config, so strategy mpc's arithmetic is what it
  * always was. */
@@ -557,10 +568,10 @@ static int decide(zmp_mpc *m, const double *xr, double bank, double delta_now, d
         out->status = ZMP_MPC_NOT_CONVERGED;
         m->not_converged++;
     }
-    const double dir = -sign(y[at]) * sign(m->gain[at]);
+    const double dir = -sign(y[at]) * gain_sign(m->gain, at);
     out->delta = clamp(now + dir * step0, -amax, amax);
     if (brake)
-        out->force = clamp(force_now - sign(y[at]) * sign(m->gain_mz[at]) * fstep0, -fb0, fb0);
+        out->force = clamp(force_now - sign(y[at]) * gain_sign(m->gain_mz, at) * fstep0, -fb0, fb0);
     double yp[N + 1];
     predict(m, xr, bank, NULL, out->delta, out->force, yp);
     out->y_plan = worst(m, yp, &at) + c->y_max;

@@ -341,6 +341,51 @@ START_TEST(infeasible_falls_back_to_full_authority)
 }
 END_TEST
 
+START_TEST(fallback_steers_to_safety_without_direct_feedthrough)
+{
+    /* roll_lag: the tires' lag leaves the current yZMP no direct steering
+     * weight (gain[0] = 0).  A turn already above y_max whose driver
+     * unwinds has its worst predicted yZMP now (k = 0): the fallback must
+     * still steer the way that lowers the steps it can reach, as the roll
+     * model's does (it steered into the turn, raising the plan's peak). */
+    const zmp_vehicle v = gmc();
+    for (int brake = 0; brake <= 1; brake++) {
+        zmp_model md;
+        ck_assert_int_eq(zmp_model_build(&v, ZMP_MODEL_ROLL_LAG, 26.8, &md), ZMP_OK);
+        double x[ZMP_NX_MAX], y, u[ZMP_NU] = { 0.01, 0.0 };
+        ck_assert_int_eq(zmp_model_steady(&md, u, x), ZMP_OK);
+        ck_assert_int_eq(zmp_yzmp_now(&md, x, u, &y), ZMP_OK);
+        const double now = 1.2 / (y / md.half_track) * 0.01, drv = 0.7 * now;
+        u[0] = now;
+        ck_assert_int_eq(zmp_model_steady(&md, u, x), ZMP_OK);
+        int idx[ZMP_NR_MAX], nr;
+        ck_assert_int_eq(zmp_model_reduced_index(ZMP_MODEL_ROLL_LAG, idx, &nr), ZMP_OK);
+        double xr[ZMP_NR_MAX];
+        for (int i = 0; i < nr; i++)
+            xr[i] = x[idx[i]];
+        zmp_mpc_config c;
+        zmp_mpc_config_default(&c);
+        if (brake)
+            c = brake_steer_config(&v, 1.0);
+        zmp_mpc m;
+        ck_assert_int_eq(zmp_mpc_init(&m, &c), ZMP_OK);
+        ck_assert_int_eq(zmp_mpc_set_vehicle(&m, &v, ZMP_MODEL_ROLL_LAG, 26.8), ZMP_OK);
+        ck_assert_double_eq(m.gain[0], 0.0);
+        zmp_mpc_result r;
+        ck_assert_int_eq(zmp_mpc_step_brake(&m, xr, 0.0, now, drv, 0.0, c.brake_force_max, 0, &r),
+                         brake ? ZMP_OK : ZMP_E_INVAL);
+        if (!brake)
+            ck_assert_int_eq(zmp_mpc_step(&m, xr, 0.0, now, drv, 0, &r), ZMP_OK);
+        ck_assert_int_eq(r.status, ZMP_MPC_INFEASIBLE);
+        ck_assert_double_eq_tol(r.y_driver, 1.2, 1e-6); /* now, the worst */
+        /* yZMP > 0 with now < 0: out of the turn is toward 0 */
+        ck_assert_double_eq_tol((r.delta - now), m.cfg.max_rate * m.cfg.period, 1e-12);
+        ck_assert_double_le(r.y_plan, r.y_driver + 1e-9);
+        zmp_mpc_release(&m);
+    }
+}
+END_TEST
+
 START_TEST(slots_and_bad_arguments)
 {
     zmp_mpc m[ZMP_MPC_SLOTS + 1];
@@ -730,6 +775,7 @@ int main(void)
     tcase_add_test(c, falling_speed_against_the_constant_speed_prediction);
     tcase_add_test(c, driver_passes_when_safe);
     tcase_add_test(c, infeasible_falls_back_to_full_authority);
+    tcase_add_test(c, fallback_steers_to_safety_without_direct_feedthrough);
     tcase_add_test(c, slots_and_bad_arguments);
     tcase_add_test(c, table_model_equals_vehicle_model);
     tcase_add_test(c, no_allocation_per_decision);

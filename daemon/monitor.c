@@ -505,7 +505,11 @@ static void on_sample(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
     if (out.triggered) {
         m->total.triggers++;
         zmpd_limiter_start(&m->steer_lim, t, steer);
-        zmpd_limiter_start(&m->brake_lim, t, 0.0);
+        /* A brake re-applied during its release (BRAKE_RELEASE -> BRAKING)
+         * continues the Active request the wheel still holds: its rate
+         * from what was sent, its duration from its first application. */
+        if (!m->brake_active)
+            zmpd_limiter_start(&m->brake_lim, t, 0.0);
         zmpd_log(ZMPD_LOG_INFO, "correction %s started at t=%.3f s: previewed yZMP %.3f",
                  zmpd_strategy_name(m->cfg->guard.strategy), t, y_prev);
     }

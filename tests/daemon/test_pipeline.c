@@ -962,6 +962,70 @@ static void test_brake_authority_limits(void **state)
     assert_int_equal(x->mon.total.limited, x->mon.total.triggers);
 }
 
+static capture loop_log;
+
+/* The largest step into an Active brake request (from 0 N after a
+ * release) and the longest run of Active ones, in the loop's log. */
+static void brake_steps(const capture *c, double *worst, int64_t *longest)
+{
+    double prev = 0.0;
+    int64_t on = -1;
+    *worst = 0.0;
+    *longest = 0;
+    for (int i = 0; i < c->n; i++) {
+        if (c->f[i].id != ID_BRAKE)
+            continue;
+        const brake_view b = brake_of(&c->f[i]);
+        /* a release (Active 0) hands the wheel back at once, from any force */
+        if (b.active)
+            *worst = fmax(*worst, fabs(b.force - prev));
+        prev = b.active ? b.force : 0.0;
+        if (!b.active)
+            on = -1;
+        else if (on < 0)
+            on = c->f[i].t_ns;
+        else if (c->f[i].t_ns - on > *longest)
+            *longest = c->f[i].t_ns - on;
+    }
+}
+
+/* The brake re-applied while its release still holds a force (-4 deg,
+ * 0.9 Hz: BRAKE_RELEASE -> BRAKING, a guard trigger) continues the Active
+ * request zmpd is sending, as the brake ECU sees it: [limits]' duration
+ * counts from its first application and its rate from the force sent.
+ * zmpd restarted its limiter at every re-application (its clock from there,
+ * its rate from 0 N): with max_brake_duration 1 s one Active request ran
+ * 2.38 s. */
+static void test_brake_reapplied_continues_the_request(void **state)
+{
+    fixture *x = *state;
+    use_strategy(x, ZMP_STRATEGY_BRAKE);
+    x->cfg.brake_limits.rate = 50000.0;
+    x->cfg.sample_clock = 1;
+    x->sim.amplitude = -4.0 * M_PI / 180.0;
+    x->sim.frequency = 0.9;
+    x->sim.duration = 3.0;
+    zloop_result r;
+    double worst;
+    int64_t longest;
+    loop_log.n = 0;
+    assert_int_equal(zloop_run(&x->mon, &x->cfg, &x->tables, &x->sim, &loop_log, &r), 0);
+    assert_true(x->mon.total.triggers >= 2); /* released, then re-applied */
+    brake_steps(&loop_log, &worst, &longest);
+    print_message("re-applied brake: largest step %.0f N (allowed %.0f), longest request %.2f s\n",
+                  worst, 50000.0 * 0.01, (double)longest * 1e-9);
+    assert_true(worst <= 50000.0 * 0.01 + 4.0);
+    zmpd_monitor_free(&x->mon);
+    /* the duration bounds the whole Active request, re-application included */
+    x->cfg.brake_limits.duration = 1.0;
+    loop_log.n = 0;
+    assert_int_equal(zloop_run(&x->mon, &x->cfg, &x->tables, &x->sim, &loop_log, &r), 0);
+    brake_steps(&loop_log, &worst, &longest);
+    print_message("max_brake_duration 1 s: longest request %.2f s\n", (double)longest * 1e-9);
+    assert_true(longest <= 1010 * MS);
+    zmpd_monitor_free(&x->mon);
+}
+
 /* A required input lost while braking releases the brakes at once, and no
  * request follows while it re-qualifies: the steering correction's trust
  * path. */
@@ -1018,8 +1082,6 @@ static span active_span(const capture *c, uint32_t id)
     }
     return sp;
 }
-
-static capture loop_log;
 
 /* zmpd --strategy brake+steer in closed loop on the paper's case against
  * zmp_simulate's brake+steer with the driver held as zmpd holds it: both
@@ -1266,6 +1328,7 @@ int main(void)
         T(test_brake_closed_loop_matches_simulation),
         T(test_brake_authority_limits),
         T(test_brake_released_on_lost_input),
+        T(test_brake_reapplied_continues_the_request),
         T(test_strategy_brake_steer),
         T(test_brake_steer_authority_limits),
         T(test_brake_steer_released_on_lost_input),

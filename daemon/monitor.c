@@ -986,6 +986,15 @@ void zmpd_monitor_set_tables(zmpd_monitor *m, const zmpd_tables *tables)
     /* The MPC's model is the old vehicle's at its speed: take the new one's
      * at the next sample, not only once the speed has moved. */
     m->mpc.speed = NAN;
+    /* brake+steer's force cap and rate are the vehicle's (its front wheel's
+     * load, max_decel x its mass): the MPC reads them at each decision.
+     * tables were built with this config and vehicle, so it cannot fail. */
+    zmp_mpc_config mc;
+    if (m->guard.mpc && m->mpc.cfg.brake &&
+        zmpd_mpc_config(m->cfg, &tables->vehicle, &mc) == ZMP_OK) {
+        m->mpc.cfg.brake_force_max = mc.brake_force_max;
+        m->mpc.cfg.brake_rate = mc.brake_rate;
+    }
 }
 
 void zmpd_monitor_log_stats(const zmpd_monitor *m)

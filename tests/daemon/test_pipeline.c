@@ -1279,6 +1279,31 @@ static void test_mpc_model_follows_a_reload(void **state)
     zmpd_tables_free(&other);
 }
 
+/* A reload that swaps in another vehicle gives brake+steer's MPC that
+ * vehicle's brake force cap (zmp_brake_force_cap, max_decel x its mass) and
+ * rate: the GMC's 8.1 kN cap was kept for a 1.5 t van whose front wheel
+ * takes 3.5 kN, and the MPC planned (and zmpd sent) up to the old one. */
+static void test_brake_cap_follows_a_reload(void **state)
+{
+    fixture *x = *state;
+    brake_steer_rerun(x);
+    static zmpd_tables van;
+    zmpd_config c2 = x->cfg;
+    if (zfix_tables(&c2, ZMP_SRCDIR "/vehicles/vw-vanagon.ini", &van, "test_pipeline"))
+        fail_msg("no tables");
+    zmp_mpc_config want;
+    assert_int_equal(zmpd_mpc_config(&x->cfg, &van.vehicle, &want), ZMP_OK);
+    assert_true(want.brake_force_max < 0.5 * x->mon.mpc.cfg.brake_force_max);
+    zmpd_monitor_set_tables(&x->mon, &van);
+    print_message("after the reload: the MPC's cap %.0f N, rate %.0f N/s (the van's %.0f, %.0f)\n",
+                  x->mon.mpc.cfg.brake_force_max, x->mon.mpc.cfg.brake_rate, want.brake_force_max,
+                  want.brake_rate);
+    assert_true(x->mon.mpc.cfg.brake_force_max == want.brake_force_max);
+    assert_true(x->mon.mpc.cfg.brake_rate == want.brake_rate);
+    zmpd_monitor_free(&x->mon);
+    zmpd_tables_free(&van);
+}
+
 /* A request that is not a number leaves the limiter as the last real one
  * left it: the next request is still held to the rate from there. */
 static void test_limiter_nan_keeps_the_rate(void **state)
@@ -1333,6 +1358,7 @@ int main(void)
         T(test_brake_steer_authority_limits),
         T(test_brake_steer_released_on_lost_input),
         T(test_mpc_model_follows_a_reload),
+        T(test_brake_cap_follows_a_reload),
         cmocka_unit_test(test_limiter_nan_keeps_the_rate),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -127,7 +127,7 @@ static const dkey dkeys[] = {
     { "guard", "brake_duration", OFF(guard.brake_duration), 0.01, 60.0 },
     { "mpc", "y_max", OFF(mpc.y_max), 0.1, 1.0 },
     { "mpc", "rho", OFF(mpc.rho), 0.0, 1e4 },
-    { "mpc", "rho_brake", OFF(mpc.rho_brake), 1e-6, 1e6 },
+    { "mpc", "rho_brake", OFF(mpc.rho_brake), 1e-6, 1e5 }, /* the MPC wants < 1e6 */
     { "observer", "q_steer", OFF(observer.q_steer), 0.0, 1e12 },
     { "observer", "q_lateral", OFF(observer.q_lateral), 0.0, 1e15 },
     { "observer", "q_roll", OFF(observer.q_roll), 0.0, 1e15 },

@@ -104,7 +104,7 @@ actuator limits *[limits]*'s.
 
 *rho_brake* = _W_
 	*brake+steer*: the weight of (kN of brake force)^2 against (degrees of
-	steering deviation)^2, 1e-6 to 1e6 (1).
+	steering deviation)^2, 1e-6 to 1e5 (1).
 
 *max_iter* = _N_
 	ADMM iterations per decision before it falls back, 1 to 100000 (4000).

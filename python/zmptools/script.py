@@ -420,7 +420,7 @@ def _guard_table(gt: Table, g: Guard) -> None:
         g.y_max = gt.number("y_max", 0.1, 1.0)
         g.rho = gt.number("rho", 0.0, 1e4)
     if only((("rho_brake", ()),), ("brake+steer",)):
-        g.rho_brake = gt.number("rho_brake", 1e-6, 1e6)
+        g.rho_brake = gt.number("rho_brake", 1e-6, 1e5)
     if g.strategy in PLANNING:
         h = mpc_steps(g.preview)
         dt = z.mpc_config().dt

@@ -808,6 +808,34 @@ static void test_config_errors(void **state)
     assert_int_equal(zmpd_config_set(&c, "mpc", "max_iter", "0", err, sizeof err), -1);
     assert_int_equal(zmpd_config_set(&c, "mpc", "rho_brake", "0", err, sizeof err), -1);
     {
+        /* every value [mpc] accepts is one the MPC takes: rho_brake = 1e6,
+         * the top of its range, passed here and failed at start-up with
+         * "bad guard or timing settings" (the library wants < 1e6) */
+        zmp_vehicle v;
+        zmp_error ve;
+        assert_int_equal(zmp_vehicle_load(ZMP_SRCDIR "/vehicles/gmc2500-1989.ini", &v, &ve),
+                         ZMP_OK);
+        static const char *const ends[][2] = { { "y_max", "0.1" },      { "y_max", "1" },
+                                               { "rho", "0" },          { "rho", "1e4" },
+                                               { "rho_brake", "1e-6" }, { "rho_brake", "1e5" },
+                                               { "rho_brake", "1e6" },  { "max_iter", "1" },
+                                               { "max_iter", "100000" } };
+        int taken = 0;
+        for (size_t i = 0; i < sizeof ends / sizeof ends[0]; i++) {
+            zmpd_config e = c;
+            if (zmpd_config_set(&e, "mpc", ends[i][0], ends[i][1], err, sizeof err) != 0)
+                continue;
+            taken++;
+            zmp_mpc_config mc;
+            assert_int_equal(zmpd_mpc_config(&e, &v, &mc), ZMP_OK);
+            zmp_mpc mpc = { .slot = -1 };
+            if (zmp_mpc_init(&mpc, &mc) != ZMP_OK)
+                fail_msg("[mpc] %s = %s accepted, refused by the MPC", ends[i][0], ends[i][1]);
+            zmp_mpc_release(&mpc);
+        }
+        assert_int_equal(taken, 8); /* all but rho_brake = 1e6 */
+    }
+    {
         zmp_vehicle v;
         zmp_error ve;
         assert_int_equal(zmp_vehicle_load(ZMP_SRCDIR "/vehicles/gmc2500-1989.ini", &v, &ve),

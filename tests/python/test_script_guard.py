@@ -166,7 +166,7 @@ BAD_GUARDS = [
      ":7: guard.rho_brake: only with strategy brake+steer (this one is mpc)"),
     ("y_max range", 'strategy = "mpc"\ny_max = 0', ":7: guard.y_max: 0 outside 0.1..1"),
     ("rho_brake zero", 'strategy = "brake+steer"\nrho_brake = 0',
-     ":7: guard.rho_brake: 0 outside 1e-06..1e+06"),
+     ":7: guard.rho_brake: 0 outside 1e-06..100000"),
     ("y_max string", 'strategy = "mpc"\ny_max = "high"', ":7: guard.y_max: 'high' is not a number"),
     ("rho negative", 'strategy = "mpc"\nrho = -1', ":7: guard.rho: -1 outside 0..10000"),
     ("mpc horizon", 'strategy = "mpc"\npreview_s = 1.0',

@@ -100,10 +100,14 @@ static int p_values(const zmp_mpc_config *c, OSQPFloat px[ZMP_MPCB_GEN_PNNZ])
 
 int zmp_mpc_init(zmp_mpc *m, const zmp_mpc_config *c)
 {
-    if (!m || !config_ok(c))
+    if (!m)
         return ZMP_E_INVAL;
+    /* first: a refused init leaves nothing zmp_mpc_release would free (a
+     * caller's zeroed memory names slot 0, another MPC's) */
     memset(m, 0, sizeof *m);
     m->slot = -1;
+    if (!config_ok(c))
+        return ZMP_E_INVAL;
     m->speed = NAN;
     const int fam = c->brake;
     for (int s = 0; s < ZMP_MPC_SLOTS; s++) {

@@ -176,7 +176,9 @@ ZMP_API void zmp_mpc_config_default(zmp_mpc_config *c);
  * steering one, or with cfg.brake the two-input one; ZMP_E_BUSY when all
  * are taken; threads may each hold one).  ZMP_E_INVAL for a bad config. */
 ZMP_API int zmp_mpc_init(zmp_mpc *m, const zmp_mpc_config *c);
-/* Gives the solver back; safe on a zeroed or released struct. */
+/* Gives the solver back; safe on a released struct and on one whose
+ * zmp_mpc_init failed (for any reason).  Memory merely zeroed names slot 0,
+ * perhaps another MPC's: set slot = -1 before releasing such a struct. */
 ZMP_API void zmp_mpc_release(zmp_mpc *m);
 /* The model at speed U: reduced discrete model at cfg.dt, the normalised
  * current-yZMP row (ZMP_ROW_LEN, as zmp_table_row_at gives it) and the bank

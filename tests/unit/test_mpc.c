@@ -386,6 +386,33 @@ START_TEST(fallback_steers_to_safety_without_direct_feedthrough)
 }
 END_TEST
 
+START_TEST(failed_init_releases_nothing)
+{
+    /* A caller's zeroed memory (python's GuardLogic.attach_mpc) whose
+     * zmp_mpc_init is refused, then released as the header allows: it
+     * freed slot 0 of the family, still held by another MPC, which the
+     * next claim then shared.  Both families. */
+    for (int brake = 0; brake <= 1; brake++) {
+        const zmp_vehicle v = gmc();
+        zmp_mpc_config c;
+        zmp_mpc_config_default(&c);
+        if (brake)
+            c = brake_steer_config(&v, 1.0);
+        zmp_mpc held[ZMP_MPC_SLOTS], z, next;
+        for (int i = 0; i < ZMP_MPC_SLOTS; i++)
+            ck_assert_int_eq(zmp_mpc_init(&held[i], &c), ZMP_OK);
+        memset(&z, 0, sizeof z);
+        zmp_mpc_config bad = c;
+        bad.y_max = NAN;
+        ck_assert_int_eq(zmp_mpc_init(&z, &bad), ZMP_E_INVAL);
+        zmp_mpc_release(&z);
+        ck_assert_int_eq(zmp_mpc_init(&next, &c), ZMP_E_BUSY);
+        for (int i = 0; i < ZMP_MPC_SLOTS; i++)
+            zmp_mpc_release(&held[i]);
+    }
+}
+END_TEST
+
 START_TEST(slots_and_bad_arguments)
 {
     zmp_mpc m[ZMP_MPC_SLOTS + 1];
@@ -776,6 +803,7 @@ int main(void)
     tcase_add_test(c, driver_passes_when_safe);
     tcase_add_test(c, infeasible_falls_back_to_full_authority);
     tcase_add_test(c, fallback_steers_to_safety_without_direct_feedthrough);
+    tcase_add_test(c, failed_init_releases_nothing);
     tcase_add_test(c, slots_and_bad_arguments);
     tcase_add_test(c, table_model_equals_vehicle_model);
     tcase_add_test(c, no_allocation_per_decision);

@@ -504,10 +504,12 @@ static void on_sample(zmpd_monitor *m, const zmpd_decoded *d, int64_t t_ns)
         out.warning = fabs(y_prev) >= m->cfg->guard.warn;
     if (out.triggered) {
         m->total.triggers++;
-        zmpd_limiter_start(&m->steer_lim, t, steer);
-        /* A brake re-applied during its release (BRAKE_RELEASE -> BRAKING)
-         * continues the Active request the wheel still holds: its rate
-         * from what was sent, its duration from its first application. */
+        /* A trigger while a request is still Active continues it, as the
+         * actuator sees it: its rate from what was sent, its duration from
+         * its start (counter's Eq. 28b return while countering; a brake
+         * re-applied during its release, BRAKE_RELEASE -> BRAKING). */
+        if (!m->corr_active)
+            zmpd_limiter_start(&m->steer_lim, t, steer);
         if (!m->brake_active)
             zmpd_limiter_start(&m->brake_lim, t, 0.0);
         zmpd_log(ZMPD_LOG_INFO, "correction %s started at t=%.3f s: previewed yZMP %.3f",

@@ -1324,6 +1324,39 @@ static void test_limiter_nan_keeps_the_rate(void **state)
     assert_true(fabs(zmpd_limiter_apply(&l, &a, -0.1, 0.05, 0.01, 1, 0.0, &first) - 0.025) < 1e-12);
 }
 
+/* Correction #2's return of Eq. (28b), triggered while it still counters,
+ * continues the Active correction: [limits] max_duration bounds the whole of
+ * it, as the steering ECU counts it.  zmpd restarted its limiter there: on
+ * the paper's case in closed loop with max_duration 1 s one correction ran
+ * 1.86 s. */
+static void test_counter_return_within_the_duration(void **state)
+{
+    fixture *x = *state;
+    use_strategy(x, ZMP_STRATEGY_COUNTER);
+    x->sim.duration = 4.0;
+    x->cfg.sample_clock = 1;
+    x->cfg.steer_limits.duration = 1.0;
+    zloop_result r;
+    loop_log.n = 0;
+    assert_int_equal(zloop_run(&x->mon, &x->cfg, &x->tables, &x->sim, &loop_log, &r), 0);
+    int64_t on = -1, longest = 0;
+    for (int i = 0; i < loop_log.n; i++) {
+        if (loop_log.f[i].id != ID_CORR)
+            continue;
+        if (!corr_of(&loop_log.f[i]).active)
+            on = -1;
+        else if (on < 0)
+            on = loop_log.f[i].t_ns;
+        else if (loop_log.f[i].t_ns - on > longest)
+            longest = loop_log.f[i].t_ns - on;
+    }
+    print_message("counter, max_duration 1 s: %llu triggers, longest correction %.2f s\n",
+                  (unsigned long long)x->mon.total.triggers, (double)longest * 1e-9);
+    assert_true(x->mon.total.triggers >= 2);
+    assert_true(longest >= 900 * MS && longest <= 1010 * MS);
+    zmpd_monitor_free(&x->mon);
+}
+
 #define T(f) cmocka_unit_test_setup_teardown(f, setup, teardown)
 
 int main(void)
@@ -1360,6 +1393,7 @@ int main(void)
         T(test_mpc_model_follows_a_reload),
         T(test_brake_cap_follows_a_reload),
         cmocka_unit_test(test_limiter_nan_keeps_the_rate),
+        T(test_counter_return_within_the_duration),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

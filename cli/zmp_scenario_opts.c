@@ -117,9 +117,9 @@ int cli_mpc_opt(const char *cmd, int o, zmp_strategy *alt, zmp_mpc_config *mc, z
     case OPT_RHO_BRAKE:
         if (cli_number(cmd, "--rho-brake", optarg, &mc->rho_brake))
             return 2;
-        return mc->rho_brake >= 0.0 && mc->rho_brake < 1e6
+        return mc->rho_brake > 0.0 && mc->rho_brake < 1e6 /* zmp_mpc_init's range */
                    ? 1
-                   : cli_usage_error(cmd, "--rho-brake is 0 to 1e6");
+                   : cli_usage_error(cmd, "--rho-brake is in (0, 1e6)");
     case OPT_BRAKE_FORCE:
         if (cli_number(cmd, "--brake-force", optarg, &gc->brake_force_max))
             return 2;

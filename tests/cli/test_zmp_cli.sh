@@ -38,6 +38,8 @@ bad=(
   "sim --vehicle $V --maneuver 1 --rho-brake 0.123|--rho-brake"
   "sim --vehicle $V --maneuver 1 --strategy mpc --rho-brake 0.123|--rho-brake"
   "sim --vehicle $V --maneuver 1 --strategy brake+steer --rho-brake -1|--rho-brake"
+  "sim --vehicle $V --maneuver 1 --strategy brake+steer --rho-brake 0|--rho-brake"
+  "sim --vehicle $V --maneuver 1 --strategy brake+steer --rho-brake 1e6|--rho-brake"
   "sim --vehicle $V --maneuver 1 --strategy brake+steer --brake-tau 0|--brake-tau"
   "sim --vehicle $V --maneuver 1 --strategy brake+steer --preview 5|horizon"
   "sim --vehicle $V --maneuver 1 --strategy brake --mpc-driver held|--mpc-driver"

@@ -113,7 +113,7 @@ def _main(argv: Sequence[str] | None) -> int:
                                            "decision variable on both models: lift, margin, "
                                            "y_max, speed lost")
     bs.add_argument("--horizon", type=cli.number(0.02, 0.8), default=0.34, help="s (default 0.34)")
-    bs.add_argument("--rho-brake", type=cli.number(0.0, 1e6, lo_open=True), default=None,
+    bs.add_argument("--rho-brake", type=cli.number(0.0, 1e6, lo_open=True, hi_open=True), default=None,
                     help="weight of (kN)^2 against (deg)^2 (default: the library's)")
     bs.add_argument("-o", "--output", default="-", type=cli.output_path)
     d = sub.add_parser("defaults", help="zmpd's shipped settings on the contour grid, "
